@@ -1,0 +1,43 @@
+add_library(eyelens_core STATIC
+  surface.cpp
+  lens_shape.cpp
+  lens.cpp
+  elasticity.cpp
+  stress.cpp
+  coupling.cpp
+)
+target_include_directories(eyelens_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(eyelens_core PUBLIC
+  Eigen3::Eigen SuiteSparse::CHOLMOD
+  SUNDIALS::cvode SUNDIALS::nvecserial SUNDIALS::sunmatrixdense SUNDIALS::sunlinsoldense)
+set_target_properties(eyelens_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
+target_compile_options(eyelens_core PRIVATE -Wall -Wextra)
+
+if(EYELENS_PYTHON)
+  find_package(Python COMPONENTS Interpreter Development.Module REQUIRED)
+  find_package(pybind11 CONFIG REQUIRED)
+  pybind11_add_module(_core MODULE
+    bindings/module.cpp
+    bindings/bind_geometry.cpp
+    bindings/bind_lens.cpp
+    bindings/bind_eye.cpp
+    bindings/bind_coupling.cpp)
+  target_link_libraries(_core PRIVATE eyelens_core)
+  install(TARGETS _core DESTINATION eyelens)
+  # Developer builds (make dev) drop the module next to the sources so PYTHONPATH=python works.
+  option(EYELENS_DEV_INPLACE "Copy _core into python/eyelens after building" OFF)
+  if(EYELENS_DEV_INPLACE)
+    add_custom_command(TARGET _core POST_BUILD
+      COMMAND ${CMAKE_COMMAND} -E copy $<TARGET_FILE:_core> ${PROJECT_SOURCE_DIR}/python/eyelens/)
+  endif()
+endif()
+
+if(EYELENS_TESTS)
+  find_package(GTest REQUIRED)
+
+  foreach(t surface lens elasticity coupling)
+    add_executable(test_${t} tests/test_${t}.cpp)
+    target_link_libraries(test_${t} PRIVATE eyelens_core GTest::gtest_main)
+    add_test(NAME ${t} COMMAND test_${t})
+  endforeach()
+endif()

@@ -1,0 +1,54 @@
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include "lens_shape.hpp"
+#include "surface.hpp"
+#include "vectorize.hpp"
+
+namespace py = pybind11;
+using namespace eyelens;
+using eyelens_bind::Arr;
+using eyelens_bind::jet_map;
+
+void bind_geometry(py::module_& m) {
+    py::class_<OcularSurface>(m, "OcularSurface")
+        .def(py::init([](double a_c, double b_c, double r_c, double r_s, std::vector<double> l,
+                         double z_s, double R_s, double R_eye) {
+                 if (l.size() != 6) throw std::invalid_argument("OcularSurface: need 6 limbus coefficients");
+                 OcularSurface s{a_c, b_c, r_c, r_s, {l[0], l[1], l[2], l[3], l[4], l[5]}, z_s, R_s, R_eye};
+                 return s;
+             }),
+             py::arg("a_c"), py::arg("b_c"), py::arg("r_c"), py::arg("r_s"), py::arg("l"),
+             py::arg("z_s"), py::arg("R_s"), py::arg("R_eye"))
+        .def("eval", [](const OcularSurface& s, const Arr& r) {
+            return jet_map(r, [&](double x) { return s.eval(x); });
+        }, "h, h', h'' at r (cm)")
+        .def_readonly("R_eye", &OcularSurface::R_eye);
+
+    py::class_<EvenSpline>(m, "EvenSpline")
+        .def(py::init<double, std::vector<double>>(), py::arg("knot_spacing"), py::arg("coef"))
+        .def_static("fit", &EvenSpline::fit, py::arg("x"), py::arg("y"), py::arg("knot_spacing"), py::arg("x_max"))
+        .def("eval", [](const EvenSpline& s, const Arr& x) {
+            return jet_map(x, [&](double v) { return s.eval(v); });
+        })
+        .def_property_readonly("coefficients", &EvenSpline::coefficients)
+        .def_property_readonly("knot_spacing", &EvenSpline::knot_spacing)
+        .def_property_readonly("x_max", &EvenSpline::x_max);
+
+    py::class_<LensPosterior>(m, "LensPosterior")
+        .def(py::init([](double K, double b, double R_lens) { return LensPosterior{K, b, R_lens}; }),
+             py::arg("K"), py::arg("b"), py::arg("R_lens"))
+        .def("eval", [](const LensPosterior& g, const Arr& r) {
+            return jet_map(r, [&](double x) { return g.eval(x); });
+        }, "g, g', g'' at r (cm)");
+
+    py::class_<Thickness>(m, "Thickness")
+        .def_static("constant", &Thickness::constant, py::arg("tau"))
+        .def_static("gaussian", &Thickness::gaussian, py::arg("tau_cent"), py::arg("tau_inc"),
+                    py::arg("r_inc"), py::arg("c_inc"), py::arg("tau_max"), py::arg("r_max"), py::arg("c_max"))
+        .def_static("tabulated", &Thickness::tabulated, py::arg("r"), py::arg("tau"))
+        .def("eval", [](const Thickness& t, const Arr& r) {
+            return jet_map(r, [&](double x) { return t.eval(x); });
+        }, "tau, tau', tau'' at r (cm)");
+}

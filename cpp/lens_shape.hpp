@@ -1,0 +1,31 @@
+// The reference lens: posterior curve g(r) and thickness tau(r). Lengths in cm (tau too).
+#pragma once
+#include <vector>
+
+#include "surface.hpp"
+
+namespace eyelens {
+
+// Posterior ellipse g(r) = -b + b sqrt(1 - r^2/(K b)) with apex radius K (Appendix, Table A1).
+struct LensPosterior {
+    double K, b, R_lens;  // apex radius of curvature, axial semi-axis, reference radius
+    Jet eval(double r) const;
+};
+
+// tau(r): constant, the paper's two-Gaussian profile (Eq thickness), or an even clamped cubic
+// interpolant through user samples (tau'(0) = 0 so that the lens series start stays valid).
+class Thickness {
+public:
+    static Thickness constant(double tau);
+    static Thickness gaussian(double tau_cent, double tau_inc, double r_inc, double c_inc,
+                              double tau_max, double r_max, double c_max);
+    static Thickness tabulated(std::vector<double> r, std::vector<double> tau);
+    Jet eval(double r) const;  // tau, tau', tau''
+
+private:
+    enum class Kind { Constant, Gaussian, Tabulated } kind_ = Kind::Constant;
+    double p_[8] = {0};
+    std::vector<double> r_, tau_, m_;  // knots, values, second derivatives (natural at the end)
+};
+
+}  // namespace eyelens

@@ -1,0 +1,61 @@
+// Ocular surfaces z = h(r) and the deformed surface H = h + delta that the lens conforms to.
+// Lengths in cm. Coefficients are computed in Python (eyelens.geometry); this file only
+// evaluates, because the lens right-hand side calls it millions of times.
+#pragma once
+#include <vector>
+
+namespace eyelens {
+
+// A value with its first two derivatives.
+struct Jet {
+    double v = 0, d1 = 0, d2 = 0;
+};
+
+// Cornea ellipse on [0, r_c), limbus polynomial on [r_c, r_s], scleral circle on (r_s, R_eye].
+struct OcularSurface {
+    double a_c, b_c;          // corneal ellipse semi-axes (radial, axial)
+    double r_c, r_s;          // limbus bounds (paper: 0.5, 0.7)
+    double l[6];              // limbus coefficients l1..l6
+    double z_s, R_s;          // scleral centre height and radius
+    double R_eye;             // outer radius of the ocular domain
+
+    Jet eval(double r) const;
+    double h(double r) const { return eval(r).v; }
+};
+
+// Even cubic B-spline f(x) = sum_j c_j N(x/dx - j) with c_{-j} = c_j, so f'(0) = 0 exactly.
+// Used for the smoothed surface displacement delta(R) (NOTES.md S1). Beyond the fitted range
+// the spline is continued by its value there (slope and curvature zero).
+class EvenSpline {
+public:
+    EvenSpline() = default;
+    EvenSpline(double knot_spacing, std::vector<double> coef);
+    // Least-squares fit of (x_i, y_i), x_i >= 0, on [0, x_max] with the given knot spacing.
+    static EvenSpline fit(const std::vector<double>& x, const std::vector<double>& y,
+                          double knot_spacing, double x_max);
+    Jet eval(double x) const;
+    bool empty() const { return coef_.empty(); }
+    double knot_spacing() const { return dx_; }
+    double x_max() const { return x_max_; }
+    const std::vector<double>& coefficients() const { return coef_; }
+
+private:
+    double dx_ = 0, x_max_ = 0;
+    std::vector<double> coef_;  // c_0 .. c_{n+1}
+};
+
+// H(R) = h(R) + delta(R): the surface seen by the lens. delta may be empty (rigid eye).
+struct Surface {
+    const OcularSurface* base = nullptr;
+    const EvenSpline* delta = nullptr;
+    Jet eval(double R) const {
+        Jet j = base->eval(R);
+        if (delta && !delta->empty()) {
+            Jet d = delta->eval(R);
+            j.v += d.v; j.d1 += d.d1; j.d2 += d.d2;
+        }
+        return j;
+    }
+};
+
+}  // namespace eyelens

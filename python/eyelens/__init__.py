@@ -1,0 +1,10 @@
+"""eyelens: a soft contact lens on the open eye.
+
+The Maki-Ross thin-shell lens (a singular ODE boundary-value problem solved by shooting)
+coupled to an axisymmetric linear-elastic eye (P2 finite elements) by a staggered fixed point,
+after Carichino, Maki, Ross et al., "Quantifying Ocular Surface Changes with Contact Lens Wear".
+
+Units at the Python boundary: lengths in cm, thickness tau in micrometres, moduli and
+pressures in MPa.
+"""
+__version__ = "0.1.0"
