@@ -1,0 +1,287 @@
+"""Scenes: everything one simulation needs, as a TOML file or the equivalent Python object.
+
+A scene is a set of dotted keys (``lens.E``, ``mesh.size`` ...) with documented units and
+defaults; the defaults are the paper's baseline (average eye, average lens, tau = 100 um,
+E_eye = 0.2 MPa, E_lens = 0.1 MPa, nu = 0.49, eps = 1e-6). Unknown keys, wrong types and
+out-of-range values raise :class:`~eyelens.errors.ParameterError` naming the key.
+
+>>> s = Scene({"lens": {"E": 0.4}})
+>>> s["lens.E"], s["eye.E"]
+(0.4, 0.2)
+"""
+from __future__ import annotations
+
+import json
+import math
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Callable
+
+from . import geometry
+from .errors import ParameterError, check_number, check_range
+
+
+@dataclass(frozen=True)
+class Key:
+    name: str
+    default: Any
+    unit: str
+    doc: str
+    check: Callable[[str, Any], Any]
+
+
+def _num(lo, hi, lo_open=False, hi_open=False):
+    return lambda k, v: check_range(k, v, lo, hi, lo_open=lo_open, hi_open=hi_open)
+
+
+def _opt_num(lo, hi, lo_open=False):
+    def f(k, v):
+        return None if v is None else check_range(k, v, lo, hi, lo_open=lo_open)
+    return f
+
+
+def _int(lo, hi):
+    def f(k, v):
+        if isinstance(v, bool) or not isinstance(v, int):
+            raise ParameterError(f"{k} = {v!r}: expected an integer")
+        return int(check_range(k, v, lo, hi))
+    return f
+
+
+def _choice(*allowed):
+    def f(k, v):
+        if v not in allowed:
+            raise ParameterError(f"{k} = {v!r}: allowed values are {allowed}")
+        return v
+    return f
+
+
+def _bool(k, v):
+    if not isinstance(v, bool):
+        raise ParameterError(f"{k} = {v!r}: expected true or false")
+    return v
+
+
+def _modulus(k, v):
+    if v == "heterogeneous":
+        return v
+    if isinstance(v, str):
+        raise ParameterError(f"{k} = {v!r}: expected a modulus in MPa or \"heterogeneous\"")
+    return check_range(k, v, 1e-9, 1e6, lo_open=True)
+
+
+def _num_list(k, v):
+    if v is None:
+        return None
+    if not isinstance(v, (list, tuple)):
+        raise ParameterError(f"{k} = {v!r}: expected a list of numbers")
+    return [check_number(f"{k}[{i}]", x) for i, x in enumerate(v)]
+
+
+ACCURACY = ("fast", "balanced", "accurate")
+
+KEYS = [
+    Key("accuracy", "balanced", "-", "preset for the mesh and solver keys: fast, balanced (the paper's accuracy) or accurate; explicit keys override it", _choice(*ACCURACY)),
+    # -- eye ---------------------------------------------------------------------------------
+    Key("eye.shape", "average", "-", "ocular surface preset: flat_cornea, average, steep_cornea, flat_sclera", _choice(*geometry.EYE_PRESETS)),
+    Key("eye.limbus", "c2", "-", "limbus polynomial: c2 (C2 matching, as the text states) or paper (the printed table, C1)", _choice(*geometry.LIMBUS_MODES)),
+    Key("eye.K_c", None, "cm", "apex radius of curvature of the cornea (overrides the preset)", _opt_num(0.3, 2.0)),
+    Key("eye.e2", None, "-", "squared eccentricity of the corneal ellipse, [0, 1) (overrides the preset)", _opt_num(0.0, 0.999999)),
+    Key("eye.R_s", None, "cm", "radius of the scleral sphere (overrides the preset)", _opt_num(0.5, 20.0)),
+    Key("eye.R_eye", 1.2, "cm", "outer radius of the ocular domain, <= eye.R_s", _num(0.2, 20.0)),
+    Key("eye.r_cornea", 0.5, "cm", "inner limbus bound (end of the cornea)", _num(0.05, 2.0)),
+    Key("eye.r_sclera", 0.7, "cm", "outer limbus bound (start of the sclera)", _num(0.05, 2.0)),
+    Key("eye.sag", 0.377, "cm", "sagittal height of the 15 mm chord; sets the scleral centre z_s", _num(0.01, 2.0)),
+    Key("eye.model", "elastic", "-", "elastic (FE eye coupled to the lens) or rigid (lens on the undeformed eye, no FE)", _choice("elastic", "rigid")),
+    Key("eye.E", 0.2, "MPa", "Young's modulus of the eye, or \"heterogeneous\" for the paper's spatial field", _modulus),
+    Key("eye.nu", 0.49, "-", "Poisson's ratio of the eye, [0, 0.5)", _num(0.0, 0.5, hi_open=True)),
+    Key("eye.heterogeneous.E_cornea", 0.2, "MPa", "outer-layer modulus of the cornea (heterogeneous eye)", _num(1e-6, 1e4, lo_open=True)),
+    Key("eye.heterogeneous.sclera_ratio", 5.0, "-", "E_sclera / E_cornea (heterogeneous eye)", _num(1e-3, 1e3)),
+    Key("eye.heterogeneous.E_cent", 1.17e-6, "MPa", "modulus of the vitreous centre region (heterogeneous eye)", _num(1e-12, 1e4, lo_open=True)),
+    # -- lens --------------------------------------------------------------------------------
+    Key("lens.shape", "average", "-", "lens posterior preset: flat, average, steep", _choice(*geometry.LENS_PRESETS)),
+    Key("lens.K", None, "cm", "apex radius of curvature of the posterior surface (overrides the preset)", _opt_num(0.3, 3.0)),
+    Key("lens.z_lens", None, "cm", "sagittal height of the posterior surface, < 0 (overrides the preset)", _opt_num(-2.0, -1e-6)),
+    Key("lens.R_lens", 0.7, "cm", "reference radius of the lens", _num(0.1, 2.0)),
+    Key("lens.E", 0.1, "MPa", "Young's modulus of the lens", _num(1e-9, 1e5, lo_open=True)),
+    Key("lens.nu", 0.49, "-", "Poisson's ratio of the lens, [0, 0.5)", _num(0.0, 0.5, hi_open=True)),
+    Key("lens.thickness.profile", "constant", "-", "constant, paper (the varying profile of Eq thickness) or tabulated", _choice("constant", "paper", "tabulated")),
+    Key("lens.thickness.tau", 100.0, "um", "constant thickness", _num(1.0, 2000.0)),
+    Key("lens.thickness.c_inc", 0.05, "cm", "width of the first Gaussian of the paper profile (printed \"0.0.05\")", _num(1e-3, 2.0)),
+    Key("lens.thickness.r", None, "cm", "tabulated profile: radii, starting at 0, increasing", _num_list),
+    Key("lens.thickness.tau_um", None, "um", "tabulated profile: thicknesses at lens.thickness.r", _num_list),
+    # -- mesh --------------------------------------------------------------------------------
+    Key("mesh.size", None, "cm", "element size on the ocular surface under the lens (default from accuracy)", _opt_num(2e-4, 0.2)),
+    Key("mesh.interior_size", None, "cm", "element size deep inside the eye (default from the mesher)", _opt_num(1e-3, 1.0)),
+    Key("mesh.lens_zone", 0.8, "cm", "radius up to which the surface is refined", _num(0.1, 20.0)),
+    # -- solver ------------------------------------------------------------------------------
+    Key("solver.eps", None, "-", "coupling tolerance on the relative changes of u and p (paper 1e-6; default from accuracy)", _opt_num(1e-14, 1e-1)),
+    Key("solver.max_iterations", 100, "-", "maximum coupling iterations", _int(1, 10000)),
+    Key("solver.relaxation", "none", "-", "none (the paper's plain fixed point), fixed (omega) or aitken", _choice("none", "fixed", "aitken")),
+    Key("solver.omega", 1.0, "-", "relaxation factor (fixed) or Aitken's first factor", _num(1e-3, 2.0, lo_open=True)),
+    Key("solver.knot_spacing", 0.04, "cm", "knot spacing of the smoothing spline of the deformed surface (NOTES S1)", _num(2e-3, 0.5)),
+    Key("solver.rtol", None, "-", "relative tolerance of the lens ODE (default from accuracy)", _opt_num(1e-14, 1e-2, lo_open=True)),
+    Key("solver.atol", None, "cm", "absolute tolerance of the lens ODE (default from accuracy)", _opt_num(1e-18, 1e-2, lo_open=True)),
+    Key("solver.lens_grid_step", None, "cm", "spacing of the lens reference grid for outputs and the pressure (paper 0.001; default from accuracy)", _opt_num(1e-5, 0.05, lo_open=True)),
+    # -- outputs -----------------------------------------------------------------------------
+    Key("output.stresses", True, "-", "recover stresses in the eye", _bool),
+    Key("output.strip", True, "-", "stresses in the 0.05 cm surface strip (needs output.stresses)", _bool),
+    Key("output.fields", True, "-", "keep the fields on the mesh in the result (NPZ)", _bool),
+    Key("output.vtu", True, "-", "write a VTU of the fields for ParaView (needs output.fields)", _bool),
+    Key("output.figures", True, "-", "draw the paper's figures \"standard\" and \"stresses\" when saving", _bool),
+]
+KEYS_BY_NAME = {k.name: k for k in KEYS}
+
+# Values that the accuracy presets give to keys left unset (measured in bench/speed_accuracy.py).
+PRESETS = {
+    "fast": {"mesh.size": 0.012, "solver.eps": 1e-5, "solver.rtol": 1e-7, "solver.atol": 1e-10, "solver.lens_grid_step": 0.002},
+    "balanced": {"mesh.size": 0.004, "solver.eps": 1e-6, "solver.rtol": 1e-10, "solver.atol": 1e-13, "solver.lens_grid_step": 0.001},
+    "accurate": {"mesh.size": 0.002, "solver.eps": 1e-9, "solver.rtol": 1e-12, "solver.atol": 1e-15, "solver.lens_grid_step": 0.0005},
+}
+
+
+def _flatten(d: dict, prefix: str = "") -> dict:
+    out = {}
+    for k, v in d.items():
+        name = f"{prefix}{k}"
+        if isinstance(v, dict):
+            out.update(_flatten(v, name + "."))
+        else:
+            out[name] = v
+    return out
+
+
+def _unflatten(flat: dict) -> dict:
+    out: dict = {}
+    for name, v in flat.items():
+        node = out
+        parts = name.split(".")
+        for p in parts[:-1]:
+            node = node.setdefault(p, {})
+        node[parts[-1]] = v
+    return out
+
+
+class Scene:
+    """A validated simulation description. Index with dotted keys: ``scene["lens.E"]``."""
+
+    def __init__(self, data: dict | None = None, **flat):
+        values = {k.name: k.default for k in KEYS}
+        given = {**_flatten(data or {}), **flat}
+        for name, v in given.items():
+            if name not in KEYS_BY_NAME:
+                raise ParameterError(f"unknown scene key {name!r}; see docs/scene.md for the keys")
+            values[name] = KEYS_BY_NAME[name].check(name, v)
+        self._given = set(given)
+        self._values = values
+        self._check_consistency()
+
+    # -- access ------------------------------------------------------------------------------
+    def __getitem__(self, name: str):
+        if name not in self._values:
+            raise KeyError(name)
+        v = self._values[name]
+        if v is None and name in PRESETS[self._values["accuracy"]]:
+            return PRESETS[self._values["accuracy"]][name]
+        return v
+
+    def replace(self, **flat) -> "Scene":
+        """A new scene with some dotted keys changed: ``scene.replace(**{"lens.E": 0.2})``."""
+        d = {k: v for k, v in self._values.items() if k in self._given}
+        d.update(flat)
+        return Scene(_unflatten(d))
+
+    def set(self, name: str, value) -> "Scene":
+        return self.replace(**{name: value})
+
+    def to_dict(self, resolved: bool = True) -> dict:
+        """Nested dict; ``resolved`` fills in defaults and presets (what the run used)."""
+        flat = {k: self[k] for k in self._values} if resolved else \
+            {k: v for k, v in self._values.items() if k in self._given}
+        return _unflatten({k: v for k, v in flat.items() if v is not None})
+
+    def __eq__(self, other):
+        return isinstance(other, Scene) and self.to_dict() == other.to_dict()
+
+    def __repr__(self):
+        return f"Scene({json.dumps(self.to_dict(resolved=False))})"
+
+    @staticmethod
+    def from_toml(path) -> "Scene":
+        p = Path(path)
+        try:
+            data = tomllib.loads(p.read_text())
+        except FileNotFoundError:
+            raise ParameterError(f"scene file {str(p)!r} does not exist") from None
+        except tomllib.TOMLDecodeError as e:
+            raise ParameterError(f"scene file {str(p)!r} is not valid TOML: {e}") from None
+        return Scene(data)
+
+    # -- model objects -----------------------------------------------------------------------
+    def eye_shape(self) -> geometry.EyeShape:
+        over = {k: self[f"eye.{k}"] for k in ("K_c", "e2", "R_s") if self[f"eye.{k}"] is not None}
+        for k in ("R_eye", "r_cornea", "r_sclera", "sag"):
+            over[k] = self[f"eye.{k}"]
+        return geometry.eye(self["eye.shape"], limbus=self["eye.limbus"], **over)
+
+    def lens_shape(self) -> geometry.LensShape:
+        over = {k: self[f"lens.{k}"] for k in ("K", "z_lens") if self[f"lens.{k}"] is not None}
+        return geometry.lens(self["lens.shape"], R_lens=self["lens.R_lens"], **over)
+
+    def thickness(self) -> geometry.Thickness:
+        prof = self["lens.thickness.profile"]
+        if prof == "constant":
+            return geometry.Thickness.constant(self["lens.thickness.tau"])
+        if prof == "paper":
+            return geometry.Thickness.paper_varying(c_inc=self["lens.thickness.c_inc"])
+        return geometry.Thickness.tabulated(self["lens.thickness.r"], self["lens.thickness.tau_um"])
+
+    @property
+    def heterogeneous(self) -> bool:
+        return self["eye.E"] == "heterogeneous"
+
+    @property
+    def rigid(self) -> bool:
+        return self["eye.model"] == "rigid"
+
+    def _check_consistency(self):
+        if self["lens.thickness.profile"] == "tabulated":
+            for k in ("lens.thickness.r", "lens.thickness.tau_um"):
+                if self[k] is None:
+                    raise ParameterError(f"{k} is required when lens.thickness.profile = \"tabulated\"")
+        eye = self.eye_shape()
+        if self["lens.R_lens"] >= eye.R_eye:  # before the lens shape, whose own checks would mislead
+            raise ParameterError(
+                f"lens.R_lens = {self['lens.R_lens']}: must be < eye.R_eye = {eye.R_eye} cm "
+                "(the lens must lie on the modelled ocular surface)")
+        lens = self.lens_shape()
+        geometry.check_fit(eye, lens)
+        self.thickness().check_covers(lens.R_lens)
+        if self.heterogeneous and not math.isclose(eye.R_s, eye.R_eye):
+            raise ParameterError(
+                f"eye.E = \"heterogeneous\" is defined only for eyes with eye.R_s = eye.R_eye "
+                f"(got R_s = {eye.R_s}, R_eye = {eye.R_eye}); the paper's field is built on the scleral centre")
+        if self["mesh.lens_zone"] <= lens.R_lens:
+            raise ParameterError(
+                f"mesh.lens_zone = {self['mesh.lens_zone']}: must exceed lens.R_lens = {lens.R_lens} cm "
+                "(the deformed lens edge moves outward)")
+
+
+BASELINE = Scene()
+
+
+def reference_markdown() -> str:
+    """The scene-key reference (docs/scene.md is this text; a test keeps them equal)."""
+    lines = ["# Scene keys", "",
+             "Generated from `eyelens.scene.KEYS` (`python -c \"import eyelens.scene as s; print(s.reference_markdown())\"`).",
+             "A scene file is TOML; dotted keys are TOML tables (`[lens]` then `E = 0.4`).",
+             "Keys marked *preset* take their value from `accuracy` when not set.", "",
+             "| key | default | unit | meaning |", "|---|---|---|---|"]
+    for k in KEYS:
+        d = k.default
+        if d is None and k.name in PRESETS["balanced"]:
+            d = "preset: " + " / ".join(f"{PRESETS[a][k.name]:g}" for a in ACCURACY)
+        lines.append(f"| `{k.name}` | {d if d is not None else '—'} | {k.unit} | {k.doc} |")
+    lines += ["", "Presets (fast / balanced / accurate) fill `" + "`, `".join(PRESETS["balanced"]) + "`."]
+    return "\n".join(lines) + "\n"
