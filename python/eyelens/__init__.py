@@ -8,3 +8,16 @@ Units at the Python boundary: lengths in cm, thickness tau in micrometres, modul
 pressures in MPa.
 """
 __version__ = "0.1.0"
+
+from .errors import EyelensError, ParameterError, SolverError  # noqa: E402
+from .scene import Scene  # noqa: E402
+
+
+def solve(scene=None, *, progress=None):
+    """Solve a scene; see :func:`eyelens.solve.solve`."""
+    from .solve import solve as _solve
+
+    return _solve(scene, progress=progress)
+
+
+__all__ = ["Scene", "solve", "EyelensError", "ParameterError", "SolverError"]

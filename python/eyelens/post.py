@@ -1,0 +1,56 @@
+"""Derived quantities of a solution: the interior normal displacement and the headline numbers.
+
+Units: lengths and displacements in cm, stresses and pressures in MPa.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+
+def interior_normal_displacement(points, u, eye_shape, n_surface: int = 4000):
+    """u . n in the whole domain, n taken where the ray from the bottom-left corner
+    (0, h(R_eye)) through the point meets Gamma_out (paper Fig. "standard" F; NOTES.md S6).
+
+    The surface is star-shaped about that corner: the ray angle decreases monotonically from
+    pi/2 at the apex to 0 at (R_eye, h(R_eye)), so the foot point is an interpolation in angle.
+    """
+    zb = eye_shape.z_bottom
+    r_s = np.linspace(0.0, eye_shape.R_eye, n_surface)
+    z_s = eye_shape.h(r_s)
+    ang_s = np.arctan2(z_s - zb, r_s)
+    nr, nz = eye_shape.normal(r_s)
+    p = np.asarray(points)
+    ang = np.arctan2(p[:, 1] - zb, p[:, 0])
+    order = np.argsort(ang_s)
+    n_r = np.interp(ang, ang_s[order], nr[order])
+    n_z = np.interp(ang, ang_s[order], nz[order])
+    return u[:, 0] * n_r + u[:, 1] * n_z
+
+
+def _masked_max(values, mask):
+    v = np.asarray(values)[mask]
+    return float(v.max()) if v.size else float("nan")
+
+
+def summary_numbers(lens: dict, surface: dict, fields: dict) -> dict:
+    """The headline numbers of summary.json that come from the profiles and fields."""
+    out = {
+        "Sigma": lens["Sigma"], "p0": float(lens["p"][0]), "p_min": float(lens["p"].min()),
+        "p_max": float(lens["p"].max()), "p_edge": lens["p_edge"], "R_lens_edge": lens["R_edge"],
+        "r_p_min": float(lens["s"][np.argmin(lens["p"])]),
+    }
+    if surface:
+        r, un = surface["r"], surface["u_n"]
+        out["un_max_inward_center"] = _masked_max(-un, r <= 0.4)
+        out["un_max_outward_limbus"] = _masked_max(un, (r > 0.4) & (r < 0.65))
+        out["un_max_inward_edge"] = _masked_max(-un, (r >= 0.65) & (r <= 0.8))
+        out["un_abs_max"] = float(np.abs(un).max())
+    if "u" in fields:
+        out["u_max"] = float(np.linalg.norm(fields["u"], axis=1).max())
+    if "S" in fields:
+        S = np.abs(fields["S"])
+        out["S_abs_max"] = float(S.max())
+        for i, name in enumerate(("S_rr", "S_zz", "S_tt", "S_rz")):
+            out[f"{name}_abs_max"] = float(S[:, i].max())
+        out["S_eff_max"] = float(np.max(fields["S_eff"]))
+    return out

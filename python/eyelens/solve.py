@@ -1,0 +1,186 @@
+"""Run one scene: scene -> geometry -> mesh -> solver -> result.
+
+>>> import eyelens
+>>> result = eyelens.solve()          # the paper's baseline
+>>> result["un_max_inward_center"]    # cm
+"""
+from __future__ import annotations
+
+import time
+from contextlib import contextmanager
+from functools import lru_cache
+from pathlib import Path
+
+import numpy as np
+
+from . import _core, post
+from .errors import ParameterError, SolverError
+from .result import Result
+from .scene import Scene
+
+
+class Stages:
+    """Wall time per stage; stages that did not run stay at zero."""
+
+    NAMES = ("mesh", "assembly", "factorization", "lens", "eye_solve", "spline", "stresses", "strip")
+
+    def __init__(self):
+        self.t = {k: 0.0 for k in self.NAMES}
+        self._start = time.perf_counter()
+
+    @contextmanager
+    def __call__(self, name):
+        t0 = time.perf_counter()
+        try:
+            yield
+        finally:
+            self.t[name] = self.t.get(name, 0.0) + time.perf_counter() - t0
+
+    def report(self) -> dict:
+        return {"wall_s": time.perf_counter() - self._start, "stages_s": dict(self.t)}
+
+
+def as_scene(scene) -> Scene:
+    if scene is None:
+        return Scene()
+    if isinstance(scene, Scene):
+        return scene
+    if isinstance(scene, dict):
+        return Scene(scene)
+    if isinstance(scene, (str, Path)):
+        return Scene.from_toml(scene)
+    raise ParameterError(f"scene: expected a Scene, dict or TOML path, got {type(scene).__name__}")
+
+
+def lens_grid(R_lens: float, step: float) -> np.ndarray:
+    n = max(int(round(R_lens / step)), 8)
+    return np.linspace(0.0, R_lens, n + 1)
+
+
+def lens_options(scene: Scene):
+    return _core.LensOptions(rtol=scene["solver.rtol"], atol=scene["solver.atol"])
+
+
+def coupling_options(scene: Scene):
+    return _core.CouplingOptions(
+        eps=scene["solver.eps"], max_iterations=scene["solver.max_iterations"],
+        relaxation=scene["solver.relaxation"], omega=scene["solver.omega"],
+        knot_spacing=scene["solver.knot_spacing"])
+
+
+# -- caches: a mesh and a factorization per content, reused by every scene that shares them --
+@lru_cache(maxsize=8)
+def _mesh(eye_shape, size, interior_size, lens_zone):
+    from .mesh import mesh_eye
+
+    return mesh_eye(eye_shape, size=size, interior_size=interior_size, lens_zone=lens_zone)
+
+
+@lru_cache(maxsize=8)
+def _eye_model(eye_shape, size, interior_size, lens_zone, nu, modulus_key):
+    """The factorized eye. Homogeneous eyes share one unit-modulus factorization (modulus_key
+    is None); the heterogeneous field is part of the key."""
+    from .eye import Eye
+
+    mesh = _mesh(eye_shape, size, interior_size, lens_zone)
+    E = 1.0
+    if modulus_key is not None:
+        from .modulus import HeterogeneousModulus
+
+        E_cornea, ratio, E_cent = modulus_key
+        E = HeterogeneousModulus(eye_shape, E_cornea=E_cornea, E_sclera_ratio=ratio, E_cent=E_cent)
+    model = Eye(mesh, nu=nu, E=E)
+    model.factorize()
+    return model
+
+
+def _modulus_key(scene: Scene):
+    if not scene.heterogeneous:
+        return None
+    return (scene["eye.heterogeneous.E_cornea"], scene["eye.heterogeneous.sclera_ratio"],
+            scene["eye.heterogeneous.E_cent"])
+
+
+def clear_caches():
+    _mesh.cache_clear()
+    _eye_model.cache_clear()
+
+
+def lens_dict(L) -> dict:
+    d = {k: np.asarray(getattr(L, k)) for k in ("s", "R", "T", "eta_r", "eta_z", "eta_n", "p", "p_fd")}
+    d["eta_abs"] = np.hypot(d["eta_r"], d["eta_z"])
+    for k in ("Sigma", "p0", "p_edge", "R_edge", "shoot_iterations", "rhs_evaluations", "residual"):
+        d[k] = getattr(L, k)
+    return d
+
+
+def solve(scene=None, *, progress=None) -> Result:
+    """Solve a scene (a :class:`Scene`, a dict, a TOML path, or None for the baseline).
+
+    ``progress(n, du, dp)`` is called after every coupling iteration. Raises
+    :class:`~eyelens.errors.SolverError` when the lens cannot conform to the eye at all;
+    a coupling that stops without converging returns a result with ``converged = False``
+    and ``stop_reason`` saying why.
+    """
+    scene = as_scene(scene)
+    st = Stages()
+    eye_shape, lens_shape, tau = scene.eye_shape(), scene.lens_shape(), scene.thickness()
+    grid = lens_grid(lens_shape.R_lens, scene["solver.lens_grid_step"])
+    args = (eye_shape.core, lens_shape.core, tau.core, scene["lens.E"], scene["lens.nu"], list(grid))
+    if scene.rigid:
+        with st("lens"):
+            L = _call(_core.solve_lens, eye_shape.core, None, *args[1:], lens_options(scene))
+        lens = lens_dict(L)
+        summary = {"converged": True, "iterations": 0, "stop_reason": "rigid eye: lens only",
+                   **post.summary_numbers(lens, {}, {}), "n_vertices": 0, "n_dofs": 0}
+        return _finish(scene, st, summary, lens=lens)
+
+    mesh_key = (eye_shape, scene["mesh.size"], scene["mesh.interior_size"], scene["mesh.lens_zone"])
+    with st("mesh"):
+        mesh = _mesh(*mesh_key)
+    cached = _eye_model.cache_info().currsize
+    model = _eye_model(*mesh_key, scene["eye.nu"], _modulus_key(scene))
+    if _eye_model.cache_info().currsize > cached:  # built now, not reused
+        st.t["assembly"] += model.core.assembly_seconds()
+        st.t["factorization"] += model.core.factorization_seconds()
+    if not scene.heterogeneous:
+        model.core.set_modulus(scene["eye.E"])
+
+    sol = _call(_core.solve_coupled, model.core, *args, lens_options(scene), coupling_options(scene), progress)
+    st.t["lens"] += sol.lens_seconds
+    st.t["eye_solve"] += sol.eye_seconds
+    st.t["spline"] += sol.spline_seconds
+
+    lens = lens_dict(sol.lens)
+    u = np.asarray(sol.u)
+    surface = model.surface_profile(u, eye_shape)
+    fields = {"points": mesh.points, "triangles": mesh.triangles, "u": u,
+              "u_n": post.interior_normal_displacement(mesh.points, u, eye_shape)}
+    strip = {}
+    if scene["output.stresses"]:
+        with st("stresses"):
+            S, S_eff = model.stresses(u)
+        fields.update(S=S, S_eff=S_eff)
+        if scene["output.strip"]:
+            with st("strip"):
+                strip = model.strip(u, eye_shape)
+    summary = {"converged": sol.converged, "iterations": sol.iterations, "stop_reason": sol.stop_reason,
+               **post.summary_numbers(lens, surface, fields),
+               "n_vertices": int(mesh.n_vertices), "n_dofs": int(model.core.n_dofs())}
+    history = {"du": np.asarray(sol.du), "dp": np.asarray(sol.dp), "omega": np.asarray(sol.omega)}
+    if not scene["output.fields"]:
+        fields = {}
+    return _finish(scene, st, summary, lens=lens, surface=surface, fields=fields, strip=strip,
+                   history=history)
+
+
+def _call(fn, *args):
+    try:
+        return fn(*args)
+    except _core.SolverFailure as e:
+        raise SolverError(str(e)) from None
+
+
+def _finish(scene, st, summary, **groups) -> Result:
+    summary.update(st.report())
+    return Result(scene=scene.to_dict(), summary=summary, **groups)
