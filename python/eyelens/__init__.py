@@ -14,8 +14,8 @@ from .scene import Scene  # noqa: E402
 
 
 def solve(scene=None, *, progress=None):
-    """Solve a scene; see :func:`eyelens.solve.solve`."""
-    from .solve import solve as _solve
+    """Solve a scene; see :func:`eyelens.pipeline.solve`."""
+    from .pipeline import solve as _solve
 
     return _solve(scene, progress=progress)
 

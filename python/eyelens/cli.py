@@ -73,12 +73,12 @@ def headline_table(summary: dict) -> str:
 
 
 def cmd_run(a):
-    from . import solve
+    from . import pipeline
     from .plots.results import write_run_figures
 
     scene = load_scene(a.scene, a.set, a.accuracy)
     print(f"eyelens run: {a.scene or 'baseline scene'} -> {a.out}", file=sys.stderr)
-    result = solve.solve(scene, progress=_progress(a.quiet))
+    result = pipeline.solve(scene, progress=_progress(a.quiet))
     folder = result.save(a.out)
     written = sorted(p.name for p in folder.iterdir())
     if scene["output.figures"]:
