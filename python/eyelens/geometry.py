@@ -182,8 +182,8 @@ class LensShape:
         z_min = -self.R_lens**2 / (2 * self.K)
         if not self.z_lens < z_min:
             raise ParameterError(
-                f"lens.z_lens = {self.z_lens}: must be < -R_lens^2/(2 K) = {z_min:.6g} cm "
-                f"for an ellipse with apex radius lens.K = {self.K}")
+                f"lens.z_lens = {self.z_lens}: must be < -R_lens^2/(2 K) = {z_min:.6g} cm for an "
+                f"ellipse of apex radius lens.K = {self.K} reaching lens.R_lens = {self.R_lens}")
         if not self.R_lens < self.a:
             raise ParameterError(
                 f"lens.R_lens = {self.R_lens}: the lens is wider than its own posterior ellipse "
