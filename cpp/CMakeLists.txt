@@ -24,6 +24,8 @@ if(EYELENS_PYTHON)
     bindings/bind_coupling.cpp)
   target_link_libraries(_core PRIVATE eyelens_core)
   install(TARGETS _core DESTINATION eyelens)
+  # The scene files travel with the package (eyelens.scenes_dir()).
+  install(DIRECTORY ${PROJECT_SOURCE_DIR}/scenes/ DESTINATION eyelens/scenes)
   # Developer builds (make dev) drop the module next to the sources so PYTHONPATH=python works.
   option(EYELENS_DEV_INPLACE "Copy _core into python/eyelens after building" OFF)
   if(EYELENS_DEV_INPLACE)

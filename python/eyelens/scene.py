@@ -271,6 +271,15 @@ class Scene:
 BASELINE = Scene()
 
 
+def scenes_dir() -> Path:
+    """The shipped scene files: installed beside the package, or scenes/ in a source checkout."""
+    here = Path(__file__).resolve().parent
+    for d in (here / "scenes", here.parents[1] / "scenes"):
+        if (d / "baseline.toml").is_file():
+            return d
+    raise FileNotFoundError("eyelens scene files not found (expected scenes/ beside the package)")
+
+
 def reference_markdown() -> str:
     """The scene-key reference (docs/scene.md is this text; a test keeps them equal)."""
     lines = ["# Scene keys", "",
