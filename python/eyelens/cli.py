@@ -101,6 +101,17 @@ def cmd_geometry(a):
     return 0
 
 
+def cmd_paper(a):
+    from . import paper
+
+    unknown = set(a.only or ()) - set(paper.SCENARIOS)
+    if unknown:
+        raise ParameterError(f"--only {sorted(unknown)}: allowed scenarios are {paper.SCENARIOS}")
+    print(f"eyelens paper: scenarios {', '.join(a.only or paper.SCENARIOS)} -> {a.out}", file=sys.stderr)
+    paper.run(a.out, only=a.only, workers=a.workers, log=lambda m: print(m, file=sys.stderr, flush=True))
+    return 0
+
+
 def cmd_scene(a):
     from .scene import reference_markdown
 
@@ -135,6 +146,14 @@ def build_parser() -> argparse.ArgumentParser:
     g = sub.add_parser("geometry", help="draw the eye/lens geometry and thickness figures")
     g.add_argument("--out", default="out/geometry", help="output folder (default: %(default)s)")
     g.set_defaults(func=cmd_geometry)
+
+    pp = sub.add_parser("paper", help="reproduce every scenario of the paper and compare with its statements",
+                        description="Run the paper's scenarios, write their figures (PNG) and comparison.md / "
+                                    "comparison.csv: one row per quantitative statement of the paper.")
+    pp.add_argument("--out", default="out/paper", help="output folder (default: %(default)s)")
+    pp.add_argument("--only", nargs="+", metavar="NAME", help="run only these scenarios")
+    pp.add_argument("--workers", type=int, default=2, help="parallel processes (default: %(default)s)")
+    pp.set_defaults(func=cmd_paper)
 
     s = sub.add_parser("scene", help="print the scene-key reference, or validate scene files")
     s.add_argument("--check", nargs="+", metavar="SCENE", help="validate these scene files")
