@@ -2,7 +2,9 @@ add_library(eyelens_core STATIC
   surface.cpp
   lens_shape.cpp
   lens.cpp
+  quadrature.cpp
   elasticity.cpp
+  point_locator.cpp
   stress.cpp
   coupling.cpp
 )

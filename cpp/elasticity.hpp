@@ -1,5 +1,9 @@
 // Axisymmetric linear elasticity on 6-node (P2, isoparametric) triangles in the (r, z) plane,
 // r-weighted with the hoop terms (NOTES.md 6). Lengths in cm, E and pressures in MPa.
+//
+// Dofs are node-interleaved, dof 2k = u_r and 2k + 1 = u_z of node k. Dirichlet dofs (u_r on
+// axis nodes, u_z on bottom nodes) are removed from the system; the zero-shear conditions on
+// those boundaries are natural and not imposed.
 #pragma once
 #include <Eigen/Core>
 #include <Eigen/Sparse>
@@ -18,31 +22,73 @@ struct P2Mesh {
     std::vector<int> bottom_nodes;                  // Gamma_in,h: u_z = 0
 };
 
+// Lame parameters of (E, nu) (paper Eq lame).
+struct Lame {
+    double lambda, mu;
+};
+Lame lame(double E, double nu);
+
+class PointLocator;
+
 class EyeSolver {
 public:
-    EyeSolver(P2Mesh mesh, double nu);
+    // quadrature_degree: 4, 5, 6 or 8 (triangle rule, all points inside the elements). Degree
+    // 4 already integrates the polynomial part of every form exactly; higher degrees reduce the
+    // error of the rational hoop term near the axis. Throws std::invalid_argument on bad input.
+    EyeSolver(P2Mesh mesh, double nu, int quadrature_degree = 6);
     ~EyeSolver();
+    EyeSolver(const EyeSolver&) = delete;
+    EyeSolver& operator=(const EyeSolver&) = delete;
 
     // Quadrature points (r, z), element by element, where a modulus field is sampled.
     const Eigen::MatrixX2d& quadrature_points() const;
+    // Weights of those points for integrals over the meridian section with the r weight:
+    // sum_q w_q f(x_q) ~ int f r dr dz.
+    const Eigen::VectorXd& quadrature_weights() const;
+    int points_per_element() const;
+    int quadrature_degree() const;
+
     // Homogeneous E: the matrix is E times a nu-only matrix, so this never refactorizes.
     void set_modulus(double E);
     // E at every quadrature point (same order as quadrature_points()); refactorizes.
     void set_modulus_field(const Eigen::VectorXd& E_qp);
+    bool homogeneous() const;
+    double modulus() const;                              // homogeneous E (throws if a field is set)
+    Eigen::VectorXd modulus_at_quadrature() const;       // E at every quadrature point
+    double nu() const;
 
     // Load of a normal pressure P(r) on Gamma_out, r the reference radius: P interpolated
-    // linearly between samples (r_k, P_k), zero for r > r_cut; the edge containing r_cut is
-    // split there so the jump is integrated exactly.
+    // linearly between samples (r_k, P_k) (constant beyond the first and last sample), zero for
+    // r > r_cut; each edge is split where r = r_cut and where r crosses a sample, so every piece
+    // is integrated exactly. Returns the vector -int P (w.n) r ds over all 2N dofs.
     Eigen::VectorXd pressure_load(const std::vector<double>& r, const std::vector<double>& P,
                                   double r_cut) const;
-    // Nodal displacements (u_r, u_z), one row per mesh node. Factorizes on first use.
+    // The same on any list of boundary edges (v0, v1, mid); n points out of the triangle that
+    // owns each edge.
+    Eigen::VectorXd boundary_pressure_load(const std::vector<std::array<int, 3>>& edges,
+                                           const std::vector<double>& r, const std::vector<double>& P,
+                                           double r_cut) const;
+    // Nodal displacements (u_r, u_z), one row per mesh node, for a load over all 2N dofs (the
+    // entries of Dirichlet dofs are ignored). Factorizes on first use.
     Eigen::MatrixX2d solve(const Eigen::VectorXd& load);
+
+    // Strains (eps_rr, eps_zz, eps_tt = u_r/r, gamma_rz = 2 eps_rz) and the values of a nodal
+    // field (one column per component), at every quadrature point.
+    Eigen::MatrixXd strains_at_quadrature(const Eigen::MatrixX2d& u) const;
+    Eigen::MatrixXd interpolate_at_quadrature(const Eigen::MatrixXd& nodal) const;
+
+    // The system matrix on the free dofs at the current modulus (full, both triangles), and
+    // the global dof of each of its rows.
+    Eigen::SparseMatrix<double> assembled_matrix() const;
+    const std::vector<int>& free_dofs() const;
 
     const P2Mesh& mesh() const;
     std::vector<int> surface_nodes() const;  // Gamma_out nodes sorted by r
     int n_dofs() const;                      // free unknowns after eliminating Dirichlet dofs
     double assembly_seconds() const;
     double factorization_seconds() const;
+    double solve_seconds() const;            // last call of solve()
+    const PointLocator& locator() const;     // built on first use
 
 private:
     struct Impl;

@@ -1,4 +1,5 @@
 // Stress recovery and point evaluation on the P2 eye mesh (NOTES.md 6, S7-S9).
+// Stress columns everywhere: (S_rr, S_zz, S_tt, S_rz), MPa.
 #pragma once
 #include <Eigen/Core>
 
@@ -6,14 +7,30 @@
 
 namespace eyelens {
 
-// Nodal stresses (S_rr, S_zz, S_tt, S_rz) by r-weighted L2 projection onto continuous
-// elements; at r = 0 the hoop strain u_r/r is replaced by its limit du_r/dr.
+// Stresses at every quadrature point (E of the solver: homogeneous value or field).
+Eigen::MatrixXd stress_at_quadrature(const EyeSolver& eye, const Eigen::MatrixX2d& u);
+
+// Nodal stresses by r-weighted L2 projection onto continuous P1 (on the reference element,
+// i.e. linear in the barycentrics of each curved triangle). The stress of a P2 displacement is
+// piecewise linear and discontinuous, so P1 keeps its first-order accuracy without the
+// overshoot a P2 projection shows at jumps (the lens edge). The projection only samples
+// quadrature points, where r > 0. Mid-edge nodes get the mean of their edge's two vertices,
+// so the P2 interpolant of the returned (N, 4) array is exactly the projected P1 field.
 Eigen::MatrixXd recover_stresses(const EyeSolver& eye, const Eigen::MatrixX2d& u);
 
-// Evaluate a nodal field (one column per component) at arbitrary points (r, z) of the
-// reference domain; points outside get NaN (callers must only pass inside points).
+// Evaluate a nodal field (one column per component) at arbitrary points (r, z) by P2
+// interpolation. Points within tol * (element diameter) of the mesh are found (curved
+// boundaries), points farther outside get NaN.
 Eigen::MatrixXd evaluate_at_points(const EyeSolver& eye, const Eigen::MatrixXd& nodal,
-                                   const Eigen::MatrixX2d& points);
+                                   const Eigen::MatrixX2d& points, double tol = 1e-6);
+
+// Stresses computed directly from the displacement gradient at points (discontinuous across
+// elements). E_points: E at each point, or empty for the homogeneous modulus. On the axis
+// (r below 1e-8 of the element size) the hoop strain u_r/r is replaced by its limit du_r/dr.
+// Points outside get NaN.
+Eigen::MatrixXd stress_at_points(const EyeSolver& eye, const Eigen::MatrixX2d& u,
+                                 const Eigen::MatrixX2d& points, const Eigen::VectorXd& E_points,
+                                 double tol = 1e-6);
 
 // von Mises stress over the full 3x3 axisymmetric tensor (NOTES.md S9), row by row.
 Eigen::VectorXd von_mises(const Eigen::MatrixXd& S);
