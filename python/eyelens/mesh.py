@@ -1,0 +1,528 @@
+"""Second-order triangular mesh of the ocular domain Omega (gmsh).
+
+Omega lies under Gamma_out (z = h(r), 0 <= r <= R_eye), above Gamma_in,h (z = h(R_eye)) and to
+the right of the axis Gamma_in,v (r = 0). Lengths are in cm.
+
+Gamma_out is handed to gmsh as Catmull-Rom splines through many points of h (one spline per
+smooth piece), so gmsh sees a smooth curve. After ``setOrder(2)`` every node on Gamma_out, corner
+or mid-edge, is moved onto the exact h: vertically where Gamma_out is a graph of moderate slope
+(cornea, limbus), radially about the scleral centre on the sclera, where the average sclera
+turns vertical at R_eye. The moves are of the size of the spline error (~1e-7 cm), far below
+any element size, and every element's Jacobian is checked afterwards.
+
+Element size (NOTES.md S13): ``size`` on Gamma_out for r <= lens_zone, growing linearly along
+the surface to ``surface_size`` at R_eye, and growing inward by the factor ``growth`` per
+element layer (a size that grows by (growth - 1) per unit distance), capped at
+``interior_size``. By default the last two scale with ``size``, so one number sets the
+resolution of a self-similar mesh family.
+"""
+from __future__ import annotations
+
+import json
+import math
+import threading
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .errors import ParameterError, check_range
+from .geometry import EyeShape
+
+# Defaults: S13's example mesh is size 0.004 with 0.03 toward the equator.
+DEFAULT_SIZE = 0.004
+SURFACE_RATIO = 7.5      # surface_size / size
+INTERIOR_RATIO = 25.0    # interior_size / size
+SURFACE_CAP = 0.1        # cm; caps keep the coarsest meshes resolving the domain (~1.2 cm)
+INTERIOR_CAP = 0.25
+MAX_VERTICES = 2_000_000
+_SPLINE_SPACING = 0.00025  # cm between spline control points (see _build_geometry)
+
+_GMSH_LOCK = threading.Lock()  # gmsh holds global state
+
+
+@dataclass(frozen=True, eq=False)
+class Mesh:
+    """P2 (6-node) triangle mesh of Omega in (r, z) coordinates [cm].
+
+    Attributes
+    ----------
+    points : (N, 2) float
+        Node coordinates [r, z]. The first ``n_vertices`` rows are the triangle corners,
+        the rest are mid-edge nodes.
+    triangles : (M, 6) int
+        Node indices v0 v1 v2 m01 m12 m20, counter-clockwise.
+    surface_edges : (K, 3) int
+        Edges on Gamma_out as (v0, v1, mid), with r(v0) < r(v1), ordered by increasing r.
+    axis_nodes, bottom_nodes : int arrays
+        All nodes (corners and mids) on the axis r = 0 and on the bottom z = h(R_eye),
+        sorted by z and by r respectively.
+    n_vertices : int
+        Number of corner nodes.
+    meta : dict
+        The eye parameters and the sizes used (JSON-serialisable).
+    """
+
+    points: np.ndarray
+    triangles: np.ndarray
+    surface_edges: np.ndarray
+    axis_nodes: np.ndarray
+    bottom_nodes: np.ndarray
+    n_vertices: int
+    meta: dict = field(default_factory=dict)
+
+    @property
+    def n_nodes(self) -> int:
+        return int(self.points.shape[0])
+
+    @property
+    def n_triangles(self) -> int:
+        return int(self.triangles.shape[0])
+
+    @property
+    def surface_nodes(self) -> np.ndarray:
+        """All nodes on Gamma_out ordered by increasing r (corner, mid, corner, ...)."""
+        e = self.surface_edges
+        seq = np.column_stack([e[:, 0], e[:, 2]]).ravel()
+        return np.append(seq, e[-1, 1])
+
+    @property
+    def max_edge_length(self) -> float:
+        """Longest straight corner-to-corner edge [cm] (the paper's mesh-size measure)."""
+        return float(np.max(_corner_edge_lengths(self.points, self.triangles)))
+
+    def jacobian(self, xi: np.ndarray) -> np.ndarray:
+        """det of the isoparametric map at reference points xi (Q, 2): array (M, Q)."""
+        return p2_jacobian(self.points, self.triangles, np.asarray(xi, dtype=float))
+
+    def area(self) -> float:
+        """Area of the curved mesh [cm^2]; det J is quadratic, so a degree-2 rule is exact."""
+        w = np.full(3, 1.0 / 6.0)
+        return float(np.sum(self.jacobian(_EDGE_MIDPOINTS) @ w))
+
+    def to_meshio(self):
+        """A ``meshio.Mesh`` with triangle6 cells (z stored as the second coordinate)."""
+        import meshio
+
+        pts = np.column_stack([self.points, np.zeros(self.n_nodes)])
+        return meshio.Mesh(pts, [("triangle6", self.triangles)])
+
+    def save(self, path) -> None:
+        """Write the mesh to an NPZ file."""
+        np.savez_compressed(
+            path, points=self.points, triangles=self.triangles, surface_edges=self.surface_edges,
+            axis_nodes=self.axis_nodes, bottom_nodes=self.bottom_nodes,
+            n_vertices=np.int64(self.n_vertices), meta=np.array(json.dumps(self.meta)))
+
+    @classmethod
+    def load(cls, path) -> "Mesh":
+        """Read a mesh written by :meth:`save`."""
+        try:
+            with np.load(path, allow_pickle=False) as f:
+                return cls(points=f["points"], triangles=f["triangles"],
+                           surface_edges=f["surface_edges"], axis_nodes=f["axis_nodes"],
+                           bottom_nodes=f["bottom_nodes"], n_vertices=int(f["n_vertices"]),
+                           meta=json.loads(str(f["meta"])))
+        except KeyError as exc:
+            raise ParameterError(f"mesh file {path}: missing array {exc}") from None
+
+
+# -- P2 geometry helpers -----------------------------------------------------------------------
+_EDGE_MIDPOINTS = np.array([[0.5, 0.0], [0.5, 0.5], [0.0, 0.5]])
+
+
+def p2_shape_gradients(xi: np.ndarray) -> np.ndarray:
+    """d N_i / d(xi, eta) of the 6-node triangle at reference points xi (Q, 2): (Q, 6, 2)."""
+    x, y = xi[:, 0], xi[:, 1]
+    l0 = 1.0 - x - y
+    # Nodes v0 v1 v2 m01 m12 m20; N_vi = l_i (2 l_i - 1), N_mij = 4 l_i l_j.
+    dx = np.stack([1 - 4 * l0, 4 * x - 1, 0 * x, 4 * (l0 - x), 4 * y, -4 * y], axis=1)
+    dy = np.stack([1 - 4 * l0, 0 * x, 4 * y - 1, -4 * x, 4 * x, 4 * (l0 - y)], axis=1)
+    return np.stack([dx, dy], axis=2)
+
+
+def p2_jacobian(points: np.ndarray, triangles: np.ndarray, xi: np.ndarray) -> np.ndarray:
+    """Jacobian determinants (M, Q) of the isoparametric P2 map at reference points xi."""
+    G = p2_shape_gradients(xi)                       # (Q, 6, 2)
+    X = points[triangles]                            # (M, 6, 2)
+    J = np.einsum("mnc,qnd->mqcd", X, G)             # (M, Q, coord, ref)
+    return J[..., 0, 0] * J[..., 1, 1] - J[..., 0, 1] * J[..., 1, 0]
+
+
+def _corner_edge_lengths(points, triangles):
+    c = points[triangles[:, :3]]
+    return np.linalg.norm(c - np.roll(c, -1, axis=1), axis=2)
+
+
+# -- Gamma_out as pieces ---------------------------------------------------------------------------
+@dataclass(frozen=True)
+class _Piece:
+    r0: float
+    r1: float
+    sclera: bool      # on the scleral circle: parametrize and snap by angle
+    in_lens_zone: bool
+
+
+class _Surface:
+    """Exact Gamma_out: points, arc-length-like sampling, and projection onto it."""
+
+    def __init__(self, eye: EyeShape):
+        self.eye = eye
+        self.z_s, self.R_s = eye.z_s, eye.R_s
+
+    def h(self, r):
+        return self.eye.core.eval(np.asarray(r, dtype=float))[0]
+
+    def sample(self, p: _Piece, spacing: float) -> np.ndarray:
+        """Points (n, 2) on the piece from r0 to r1, about ``spacing`` apart along the curve."""
+        if p.sclera:
+            t0, t1 = self._angle(p.r0), self._angle(p.r1)
+            n = max(8, math.ceil(self.R_s * (t0 - t1) / spacing))
+            t = np.linspace(t0, t1, n + 1)
+            pts = np.column_stack([self.R_s * np.cos(t), self.z_s + self.R_s * np.sin(t)])
+        else:
+            z0, z1 = self.h([p.r0, p.r1])
+            n = max(8, math.ceil(math.hypot(p.r1 - p.r0, z1 - z0) / spacing))
+            r = np.linspace(p.r0, p.r1, n + 1)
+            pts = np.column_stack([r, self.h(r)])
+        pts[0] = (p.r0, self.h(p.r0))    # the ends exactly as h gives them
+        pts[-1] = (p.r1, self.h(p.r1))
+        return pts
+
+    def length(self, pieces) -> float:
+        """Arc length [cm] of the given pieces (to ~1e-7 relative)."""
+        pts = [self.sample(p, 0.002) for p in pieces]
+        return float(sum(np.sum(np.linalg.norm(np.diff(q, axis=0), axis=1)) for q in pts))
+
+    def _angle(self, r):
+        return math.atan2(float(self.h(r)) - self.z_s, r)
+
+    def project(self, xy: np.ndarray, p: _Piece) -> np.ndarray:
+        """Move points that lie (to spline accuracy) on the piece exactly onto Gamma_out."""
+        out = xy.copy()
+        if p.sclera:
+            t = np.arctan2(xy[:, 1] - self.z_s, xy[:, 0])
+            t = np.clip(t, self._angle(p.r1), self._angle(p.r0))
+            out[:, 0] = self.R_s * np.cos(t)
+            out[:, 1] = self.z_s + self.R_s * np.sin(t)
+            ends = np.isclose(t, self._angle(p.r1), rtol=0, atol=1e-15)
+            out[ends] = (p.r1, self.h(p.r1))  # keep the end (a geometry point) exact
+        else:
+            r = np.clip(xy[:, 0], p.r0, p.r1)
+            out[:, 0] = r
+            out[:, 1] = self.h(r)
+        return out
+
+
+def _pieces(eye: EyeShape, lens_zone: float, breakpoints) -> list[_Piece]:
+    cuts = sorted({0.0, eye.r_cornea, eye.r_sclera, lens_zone, eye.R_eye, *breakpoints})
+    merged = [cuts[0]]
+    for c in cuts[1:]:
+        if c - merged[-1] > 1e-9:   # a cut within 1e-9 cm of another adds only a sliver edge
+            merged.append(c)
+    merged[-1] = eye.R_eye
+    return [_Piece(a, b, a >= eye.r_sclera - 1e-12, b <= lens_zone + 1e-12)
+            for a, b in zip(merged[:-1], merged[1:])]
+
+
+# -- sizes -----------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class _Sizes:
+    size: float
+    surface_size: float
+    interior_size: float
+    growth: float
+    lens_zone: float
+
+
+def _check_sizes(eye, size, surface_size, interior_size, lens_zone, growth, breakpoints) -> _Sizes:
+    size = DEFAULT_SIZE if size is None else size
+    check_range("mesh.size", size, 1e-5, 0.2)
+    if surface_size is None:
+        surface_size = max(min(SURFACE_RATIO * size, SURFACE_CAP), size)
+    if interior_size is None:
+        interior_size = max(min(INTERIOR_RATIO * size, INTERIOR_CAP), surface_size)
+    check_range("mesh.surface_size", surface_size, size, 0.5, lo_name="mesh.size")
+    check_range("mesh.interior_size", interior_size, surface_size, 1.0, lo_name="mesh.surface_size")
+    check_range("mesh.growth", growth, 1.02, 2.0)
+    check_range("mesh.lens_zone", lens_zone, 0.0, eye.R_eye, lo_open=True, hi_name="eye.R_eye")
+    for b in breakpoints:
+        check_range("mesh.breakpoints", b, 0.0, eye.R_eye, lo_open=True, hi_open=True,
+                    hi_name="eye.R_eye")
+    return _Sizes(float(size), float(surface_size), float(interior_size), float(growth),
+                  float(lens_zone))
+
+
+def _estimate_vertices(eye: EyeShape, s: _Sizes) -> float:
+    """Rough vertex count (measured within 10 %) from the size field, before meshing.
+
+    A layer-graded strip along a curve of length L with surface size s0 and a size growing by
+    c = growth - 1 per unit distance holds about L / (c s0) vertices; the rest of Omega is filled
+    at the interior size (1.15 / s^2 vertices per unit area for equilateral triangles).
+    """
+    c = s.growth - 1.0
+    surf = _Surface(eye)
+    pts = np.concatenate([surf.sample(p, 0.01) for p in _pieces(eye, s.lens_zone, ())])
+    seg = np.linalg.norm(np.diff(pts, axis=0), axis=1)
+    mid_r = 0.5 * (pts[1:, 0] + pts[:-1, 0])
+    s_surf = _surface_size_at(mid_r, eye, s)
+    strip = np.sum(seg / (c * s_surf))
+    area = 0.5 * np.sum((pts[1:, 0] - pts[:-1, 0]) * (pts[1:, 1] + pts[:-1, 1] - 2 * eye.z_bottom))
+    return 1.3 * strip + 1.15 * area / s.interior_size**2
+
+
+def _surface_size_at(r, eye, s: _Sizes):
+    """Target size on Gamma_out at radius r: `size` in the lens zone, then a linear ramp."""
+    span = max(eye.R_eye - s.lens_zone, 1e-12)
+    t = np.clip((np.asarray(r) - s.lens_zone) / span, 0.0, 1.0)
+    return s.size + (s.surface_size - s.size) * t
+
+
+# -- gmsh ------------------------------------------------------------------------------------------
+def mesh_eye(eye: EyeShape, size: float | None = DEFAULT_SIZE, *, surface_size: float | None = None,
+             interior_size: float | None = None, lens_zone: float = 0.8, growth: float = 1.25,
+             breakpoints=()) -> Mesh:
+    """Mesh the ocular domain of ``eye`` with 6-node triangles whose curved edges follow h.
+
+    Parameters
+    ----------
+    eye : EyeShape
+    size : float
+        Element size on Gamma_out for r <= lens_zone [cm]; the resolution parameter
+        (None: 0.004, about 1,750 vertices for the average eye).
+    surface_size : float, optional
+        Element size on Gamma_out at r = R_eye [cm] (default 7.5 * size, at most 0.1).
+    interior_size : float, optional
+        Largest element size, reached deep inside [cm] (default 25 * size, at most 0.25).
+    lens_zone : float
+        Radius up to which Gamma_out is meshed at ``size`` [cm].
+    growth : float
+        Ratio of the sizes of successive element layers going inward from Gamma_out.
+    breakpoints : sequence of float
+        Extra radii in (0, R_eye) at which Gamma_out gets a mesh vertex (r_cornea, r_sclera
+        and lens_zone always get one).
+
+    Returns
+    -------
+    Mesh
+
+    Raises
+    ------
+    ParameterError
+        For sizes out of range, or a mesh that would exceed ~2e6 vertices.
+    """
+    if not isinstance(eye, EyeShape):
+        raise ParameterError(f"eye: expected an EyeShape, got {type(eye).__name__}")
+    s = _check_sizes(eye, size, surface_size, interior_size, lens_zone, growth, tuple(breakpoints))
+    n_est = _estimate_vertices(eye, s)
+    if n_est > MAX_VERTICES:
+        raise ParameterError(
+            f"mesh.size = {size}: the mesh would have about {n_est:.3g} vertices, more than the "
+            f"limit {MAX_VERTICES:.0e}; increase mesh.size (or mesh.interior_size / mesh.growth)")
+    pieces = _pieces(eye, s.lens_zone, tuple(breakpoints))
+    with _GMSH_LOCK:
+        raw = _run_gmsh(eye, pieces, s)
+    mesh = _assemble(eye, pieces, raw)
+    object.__setattr__(mesh, "meta", _meta(eye, s, pieces))
+    return mesh
+
+
+def _meta(eye, s: _Sizes, pieces) -> dict:
+    return {"eye": {k: getattr(eye, k) for k in
+                    ("K_c", "e2", "R_s", "R_eye", "r_cornea", "r_sclera", "sag", "sag_chord", "limbus")},
+            "size": s.size, "surface_size": s.surface_size, "interior_size": s.interior_size,
+            "growth": s.growth, "lens_zone": s.lens_zone,
+            "surface_breaks": [p.r0 for p in pieces[1:]]}
+
+
+def _run_gmsh(eye: EyeShape, pieces, s: _Sizes) -> dict:
+    import gmsh
+
+    own = not gmsh.isInitialized()
+    if own:
+        gmsh.initialize(readConfigFiles=False, interruptible=False)
+    try:
+        gmsh.model.add("eyelens_omega")
+        _set_options(gmsh)
+        curves = _build_geometry(gmsh, eye, pieces)
+        _size_field(gmsh, eye, curves, pieces, s)
+        gmsh.model.mesh.generate(2)
+        gmsh.model.mesh.setOrder(2)
+        return _extract(gmsh, curves)
+    finally:
+        gmsh.model.remove()
+        if own:
+            gmsh.finalize()
+
+
+def _set_options(gmsh):
+    opt = gmsh.option.setNumber
+    opt("General.Terminal", 0)
+    opt("General.Verbosity", 1)
+    opt("General.NumThreads", 1)        # single thread: identical meshes run to run
+    opt("Mesh.MaxNumThreads1D", 1)
+    opt("Mesh.MaxNumThreads2D", 1)
+    opt("Mesh.Algorithm", 6)            # Frontal-Delaunay: well-shaped graded triangles
+    opt("Mesh.MeshSizeExtendFromBoundary", 0)
+    opt("Mesh.MeshSizeFromPoints", 0)
+    opt("Mesh.MeshSizeFromCurvature", 0)
+    opt("Mesh.ElementOrder", 1)
+    opt("Mesh.SecondOrderLinear", 0)    # mid nodes on the (spline) geometry
+    opt("Mesh.HighOrderOptimize", 0)
+    # The 1-D mesher integrates 1/size along each curve to this relative accuracy; gmsh's
+    # default 1e-9 costs ~2 s at 50k vertices for no visible change in the node placement.
+    opt("Mesh.LcIntegrationPrecision", 1e-5)
+
+
+def _build_geometry(gmsh, eye, pieces) -> dict:
+    """Counter-clockwise loop: axis downward, bottom rightward, Gamma_out right to left.
+
+    Each piece of Gamma_out is a Catmull-Rom spline (built-in kernel) through points of h
+    _SPLINE_SPACING apart. Its error is largest in the end segments, ~0.6 Delta^2 kappa
+    (4e-8 cm here); elsewhere it is ~1e-11 cm. An OpenCASCADE spline with exact tangents is
+    more accurate with fewer points but made the 2-D meshing 4-60 times slower.
+    """
+    geo = gmsh.model.geo
+    surf = _Surface(eye)
+    ends = {}
+
+    def point(r, z):
+        if (r, z) not in ends:
+            ends[(r, z)] = geo.addPoint(r, z, 0.0)
+        return ends[(r, z)]
+
+    out = []
+    for p in pieces:
+        pts = surf.sample(p, _SPLINE_SPACING)
+        inner = [geo.addPoint(x, y, 0.0) for x, y in pts[1:-1]]
+        out.append(geo.addSpline([point(*pts[0])] + inner + [point(*pts[-1])]))
+    apex = point(0.0, float(surf.h(0.0)))
+    origin = point(0.0, eye.z_bottom)
+    rim = point(eye.R_eye, float(surf.h(eye.R_eye)))
+    axis = geo.addLine(apex, origin)
+    bottom = geo.addLine(origin, rim)
+    loop = geo.addCurveLoop([axis, bottom] + [-c for c in reversed(out)])
+    geo.addPlaneSurface([loop])
+    geo.synchronize()
+    return {"out": out, "axis": axis, "bottom": bottom}
+
+
+def _size_field(gmsh, eye, curves, pieces, s: _Sizes):
+    """Background size: min over (lens-zone strip, far strip), capped at interior_size."""
+    f = gmsh.model.mesh.field
+    c = s.growth - 1.0
+    surf = _Surface(eye)
+    lens = [(t, p) for t, p in zip(curves["out"], pieces) if p.in_lens_zone]
+    far = [(t, p) for t, p in zip(curves["out"], pieces) if not p.in_lens_zone]
+
+    def distance(part):
+        d = f.add("Distance")
+        f.setNumbers(d, "CurvesList", [t for t, _ in part])
+        # gmsh measures the distance to sample points (here size/2 apart), which overstates it
+        # by at most size/4 near the curve: a size error below (growth - 1)/4 * size.
+        f.setNumber(d, "Sampling", math.ceil(surf.length([p for _, p in part]) / (0.5 * s.size)) + 2)
+        return d
+
+    near = f.add("MathEval")
+    f.setString(near, "F", f"{s.size!r} + {c!r}*F{distance(lens)}")
+    fields = [near]
+    if far:
+        # On the far part the surface size ramps linearly with the distance from the start
+        # point (lens_zone, h(lens_zone)), reaching surface_size at the rim.
+        start = gmsh.model.getBoundary([(1, far[0][0])], oriented=False)
+        start = min((abs(t) for _, t in start), key=lambda t: gmsh.model.getValue(0, t, [])[0])
+        d_p = f.add("Distance")
+        f.setNumbers(d_p, "PointsList", [start])
+        x0 = np.array(gmsh.model.getValue(0, start, [])[:2])
+        span = float(np.linalg.norm(x0 - (eye.R_eye, eye.z_bottom)))
+        ramp = (s.surface_size - s.size) / span
+        fall = f.add("MathEval")
+        f.setString(fall, "F", f"{s.size!r} + {ramp!r}*F{d_p} + {c!r}*F{distance(far)}")
+        fields.append(fall)
+    both = f.add("Min")
+    f.setNumbers(both, "FieldsList", fields)
+    f.setAsBackgroundMesh(both)
+    gmsh.option.setNumber("Mesh.MeshSizeMax", s.interior_size)
+    gmsh.option.setNumber("Mesh.MeshSizeMin", s.size)
+
+
+def _extract(gmsh, curves) -> dict:
+    tags, xyz, _ = gmsh.model.mesh.getNodes()
+    types, _, enodes = gmsh.model.mesh.getElements(2)
+    if list(types) != [9]:
+        raise RuntimeError(f"gmsh produced element types {list(types)}, expected only 6-node triangles")
+
+    def lines(curve):
+        t, _, n = gmsh.model.mesh.getElements(1, curve)
+        if list(t) != [8]:
+            raise RuntimeError(f"gmsh produced line types {list(t)} on curve {curve}, expected 3-node lines")
+        return np.asarray(n[0], dtype=np.int64).reshape(-1, 3)
+
+    return {"tags": np.asarray(tags, dtype=np.int64), "xy": np.asarray(xyz).reshape(-1, 3)[:, :2],
+            "tri": np.asarray(enodes[0], dtype=np.int64).reshape(-1, 6),
+            "out": [lines(c) for c in curves["out"]],
+            "axis": lines(curves["axis"]), "bottom": lines(curves["bottom"])}
+
+
+# -- from gmsh tags to a compact, checked Mesh -----------------------------------------------------
+def _assemble(eye: EyeShape, pieces, raw) -> Mesh:
+    tag_xy = np.zeros((raw["tags"].max() + 1, 2))
+    tag_xy[raw["tags"]] = raw["xy"]
+    tri = raw["tri"]
+    # Compact: corners first, then mids; spline control points (used by no triangle) drop out.
+    corners, mids = np.unique(tri[:, :3]), np.unique(tri[:, 3:])
+    new = np.full(tag_xy.shape[0], -1, dtype=np.int64)
+    new[corners] = np.arange(corners.size)
+    new[mids] = corners.size + np.arange(mids.size)
+    points = tag_xy[np.concatenate([corners, mids])]
+    tri = new[tri]
+    surf = _Surface(eye)
+    edges = []
+    for p, lines in zip(pieces, raw["out"]):
+        e = new[lines]
+        if np.any(e < 0):
+            raise RuntimeError("gmsh: a node on Gamma_out belongs to no triangle")
+        points[e.ravel()] = surf.project(points[e.ravel()], p)
+        edges.append(e)
+    edges = _order_surface(points, np.concatenate(edges))
+    tri = _orient(points, tri)
+    _check_valid(points, tri)
+    axis = np.unique(new[raw["axis"]])
+    bottom = np.unique(new[raw["bottom"]])
+    points[axis, 0] = 0.0               # exactly on the axis (gmsh may leave 1e-17 offsets)
+    points[bottom, 1] = eye.z_bottom
+    axis = axis[np.argsort(points[axis, 1])]
+    bottom = bottom[np.argsort(points[bottom, 0])]
+    return Mesh(points=points, triangles=tri, surface_edges=edges, axis_nodes=axis,
+                bottom_nodes=bottom, n_vertices=int(corners.size))
+
+
+def _order_surface(points, e):
+    swap = points[e[:, 0], 0] > points[e[:, 1], 0]
+    e[swap, 0], e[swap, 1] = e[swap, 1], e[swap, 0].copy()
+    return e[np.argsort(points[e[:, 0], 0], kind="stable")]
+
+
+def _orient(points, tri):
+    c = points[tri[:, :3]]
+    signed = ((c[:, 1, 0] - c[:, 0, 0]) * (c[:, 2, 1] - c[:, 0, 1])
+              - (c[:, 2, 0] - c[:, 0, 0]) * (c[:, 1, 1] - c[:, 0, 1]))
+    flip = signed < 0
+    # Swapping v1 and v2 swaps m01 and m20; m12 stays.
+    tri[flip] = tri[flip][:, [0, 2, 1, 5, 4, 3]]
+    return tri
+
+
+# 7-point degree-5 rule points plus the three corners: where det J must be positive.
+_CHECK_POINTS = np.array([
+    [1 / 3, 1 / 3], [0.101286507323456, 0.101286507323456], [0.797426985353087, 0.101286507323456],
+    [0.101286507323456, 0.797426985353087], [0.470142064105115, 0.059715871789770],
+    [0.470142064105115, 0.470142064105115], [0.059715871789770, 0.470142064105115],
+    [0.0, 0.0], [1.0, 0.0], [0.0, 1.0]])
+
+
+def _check_valid(points, tri):
+    det = p2_jacobian(points, tri, _CHECK_POINTS)
+    bad = np.flatnonzero(np.min(det, axis=1) <= 0)
+    if bad.size:
+        raise RuntimeError(f"mesh: {bad.size} curved triangles have a non-positive Jacobian "
+                           f"(first at {points[tri[bad[0], 0]]})")

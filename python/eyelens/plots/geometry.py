@@ -1,0 +1,202 @@
+"""Figures of the model's inputs: ocular surfaces and lenses (the paper's Figure "eye_geometry"),
+the varying thickness profile (Figure A1), the mesh, and the heterogeneous Young's modulus.
+
+Lengths in cm, thickness in micrometres, moduli in MPa.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from matplotlib.collections import LineCollection
+from matplotlib.colors import LogNorm
+from matplotlib.figure import Figure
+from matplotlib.tri import Triangulation
+
+from ..geometry import EYE_PRESETS, LENS_PRESETS, Thickness, eye, lens
+
+UM = 1e-4  # um -> cm
+
+_EYE_LABELS = {"flat_cornea": "flat cornea", "average": "average cornea",
+               "steep_cornea": "steep cornea", "flat_sclera": "average cornea, flat sclera"}
+
+
+def _save(fig: Figure, path) -> Path:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=150)
+    return path
+
+
+def eye_geometry_figure(path, eyes=None, lenses=None, base_eye=None, shift=0.1,
+                        tau_um: float = 100.0) -> Path:
+    """The paper's Figure "eye_geometry".
+
+    A: the ocular surfaces h(r) (all but the first shifted down by ``shift`` cm steps), with the
+    limbus bounds marked. B: the lenses (posterior g and anterior g + tau) on ``base_eye``,
+    shifted up by ``shift``/2 steps.
+
+    Parameters
+    ----------
+    eyes : dict name -> EyeShape, default the four presets.
+    lenses : dict name -> LensShape, default the three presets.
+    base_eye : EyeShape, default the average eye.
+    """
+    eyes = eyes or {n: eye(n) for n in EYE_PRESETS}
+    lenses = lenses or {n: lens(n) for n in LENS_PRESETS}
+    base_eye = base_eye or eye("average")
+    fig = Figure(figsize=(11, 4.6), layout="constrained")
+    ax_a, ax_b = fig.subplots(1, 2)
+    for k, (name, e) in enumerate(eyes.items()):
+        r = _surface_r(e)
+        dz = -shift * k
+        line, = ax_a.plot(r, e.h(r) + dz, lw=1.6,
+                          label=_EYE_LABELS.get(name, name) + (f" (shifted {dz:+.2g} cm)" if k else ""))
+        rl = np.array([e.r_cornea, e.r_sclera])
+        ax_a.plot(rl, e.h(rl) + dz, "o", ms=5, mfc="white", color=line.get_color())
+    for rb in {e.r_cornea for e in eyes.values()} | {e.r_sclera for e in eyes.values()}:
+        ax_a.axvline(rb, color="0.6", ls="--", lw=0.8)
+    ax_a.text(0.5, 1.01, "r = 0.5", transform=ax_a.get_xaxis_transform(), ha="center", fontsize=8)
+    ax_a.text(0.7, 1.01, "r = 0.7", transform=ax_a.get_xaxis_transform(), ha="center", fontsize=8)
+    ax_a.set(xlabel="r [cm]", ylabel="z [cm]", aspect="equal")
+    ax_a.set_title("A  ocular surfaces z = h(r) (o: limbus bounds)", loc="left", pad=14)
+    ax_a.legend(fontsize=8, loc="lower left")
+
+    r = _surface_r(base_eye)
+    ax_b.plot(r, base_eye.h(r), color="k", lw=1.4, label="average eye h(r)")
+    for k, (name, L) in enumerate(lenses.items()):
+        rr = np.linspace(0.0, L.R_lens, 300)
+        g = L.g(rr) + 0.5 * shift * (k + 1)
+        band = ax_b.fill_between(rr, g, g + tau_um * UM, alpha=0.6,
+                                 label=f"{name} lens, K = {L.K} cm, shifted +{0.5 * shift * (k + 1):.2g} cm")
+        ax_b.plot(rr, g, color=band.get_facecolor()[0], lw=0.8)
+    ax_b.axvline(base_eye.r_cornea, color="0.6", ls="--", lw=0.8)
+    ax_b.axvline(base_eye.r_sclera, color="0.6", ls="--", lw=0.8)
+    ax_b.set(xlabel="r [cm]", ylabel="z [cm]", xlim=(0, 0.95), ylim=(-0.6, 0.25), aspect="equal")
+    ax_b.set_title(f"B  lenses (tau = {tau_um:g} µm) on the average eye", loc="left", pad=14)
+    ax_b.legend(fontsize=8, loc="lower left")
+    return _save(fig, path)
+
+
+def _surface_r(e, n=600):
+    """Radii for drawing h, dense near R_eye where the average sclera turns vertical."""
+    t = np.linspace(0.0, 1.0, n)
+    return e.R_eye * np.sin(0.5 * np.pi * t)
+
+
+def thickness_figure(path, thickness: Thickness | None = None, R_lens: float = 0.7,
+                     constant_um: float = 100.0) -> Path:
+    """Figure A1: tau(r) of the varying profile with its maximum, edge value and the constant lens."""
+    thickness = thickness or Thickness.paper_varying()
+    r = np.linspace(0.0, R_lens, 1401)
+    tau = thickness.eval(r)[0]
+    i = int(np.argmax(tau))
+    fig = Figure(figsize=(6, 4), layout="constrained")
+    ax = fig.subplots()
+    ax.axvspan(0.5, 0.7, color="0.92", label="limbus (0.5 <= r <= 0.7 cm)")
+    ax.plot(r, tau, lw=1.8, label="varying profile (Eq. thickness)")
+    ax.axhline(constant_um, color="k", ls="--", lw=1, label=f"constant {constant_um:g} µm")
+    ax.plot(r[i], tau[i], "v", color="C3", label=f"max {tau[i]:.1f} um at r = {r[i]:.3f} cm")
+    ax.plot([0, R_lens], [tau[0], tau[-1]], "o", color="C2",
+            label=f"centre {tau[0]:.2f} µm, edge {tau[-1]:.2f} µm")
+    ax.set(xlabel="r [cm]", ylabel="lens thickness tau [µm]", xlim=(0, R_lens), ylim=(0, 1.1 * tau[i]))
+    ax.legend(fontsize=8, loc="upper left")
+    return _save(fig, path)
+
+
+def _edge_segments(points, triangles):
+    """Each curved triangle edge as two straight pieces through its mid node."""
+    t = triangles
+    idx = np.concatenate([t[:, [0, 3]], t[:, [3, 1]], t[:, [1, 4]], t[:, [4, 2]], t[:, [2, 5]], t[:, [5, 0]]])
+    return points[idx]
+
+
+def mesh_figure(mesh, path, zoom=((0.45, 0.85), (-0.5, -0.12))) -> Path:
+    """The mesh (curved P2 edges), and a zoom on the lens zone near Gamma_out."""
+    fig = Figure(figsize=(11, 5), layout="constrained")
+    ax_a, ax_b = fig.subplots(1, 2, width_ratios=(1, 1.2))
+    seg = _edge_segments(mesh.points, mesh.triangles)
+    surf = mesh.points[mesh.surface_nodes]
+    for ax in (ax_a, ax_b):
+        ax.add_collection(LineCollection(seg, colors="0.25", linewidths=0.3))
+        ax.plot(surf[:, 0], surf[:, 1], color="C3", lw=1.0, label="Gamma_out")
+        ax.set(xlabel="r [cm]", ylabel="z [cm]", aspect="equal")
+    lz = mesh.meta.get("lens_zone")
+    ax_a.autoscale_view()
+    ax_a.set_title(f"{mesh.n_vertices} vertices, {mesh.n_triangles} P2 triangles, "
+                   f"max edge {mesh.max_edge_length:.3g} cm", loc="left", fontsize=10)
+    (r0, r1), (z0, z1) = zoom
+    ax_a.add_patch(_rect(r0, z0, r1 - r0, z1 - z0))
+    ax_b.set(xlim=(r0, r1), ylim=(z0, z1))
+    sz = mesh.meta.get("size")
+    ax_b.set_title("zoom on the lens zone" + (f": surface size {sz:g} cm for r <= {lz:g} cm" if sz else ""),
+                   loc="left", fontsize=10)
+    if lz is not None:
+        ax_b.axvline(lz, color="C0", ls=":", lw=1, label=f"lens_zone = {lz:g} cm")
+    ax_b.legend(fontsize=8, loc="lower left")
+    return _save(fig, path)
+
+
+def _rect(x, y, w, hgt):
+    from matplotlib.patches import Rectangle
+
+    return Rectangle((x, y), w, hgt, fill=False, ec="C0", lw=1.2)
+
+
+def modulus_figure(eye_shape, path, modulus=None, mesh=None, n_grid: int = 900) -> Path:
+    """The heterogeneous E_eye (log colour scale) with the region boundaries.
+
+    Parameters
+    ----------
+    eye_shape : EyeShape (R_s == R_eye)
+    modulus : HeterogeneousModulus, default the paper's field on ``eye_shape``.
+    mesh : Mesh, optional
+        If given, E is drawn at its nodes (what an FE solver samples); otherwise on a regular
+        grid of ``n_grid`` points per cm, which shows the kinks of the field sharply.
+    """
+    from ..modulus import HeterogeneousModulus
+
+    E = modulus or HeterogeneousModulus(eye_shape)
+    norm = LogNorm(vmin=E.E_cent, vmax=max(E.E_sclera, E.E_cornea))
+    fig = Figure(figsize=(11, 5), layout="constrained")
+    ax_a, ax_b = fig.subplots(1, 2)
+    for ax in (ax_a, ax_b):
+        pc = _draw_modulus(ax, E, eye_shape, norm, mesh, n_grid)
+        _region_lines(ax, E)
+        ax.set(xlabel="r [cm]", ylabel="z [cm]", aspect="equal")
+    ax_a.set_title("A  heterogeneous Young's modulus E_eye", loc="left")
+    ax_a.legend(fontsize=7, loc="lower left", facecolor="0.55", framealpha=1.0)
+    ax_b.set(xlim=(0.3, 0.95), ylim=(-0.75, -0.05))
+    ax_b.set_title("B  zoom: outer layer and limbus", loc="left")
+    fig.colorbar(pc, ax=[ax_a, ax_b], label="E_eye [MPa] (log scale)", shrink=0.9)
+    return _save(fig, path)
+
+
+def _draw_modulus(ax, E, eye_shape, norm, mesh, n_grid):
+    if mesh is not None:
+        t = mesh.triangles
+        sub = np.concatenate([t[:, [0, 3, 5]], t[:, [3, 1, 4]], t[:, [5, 4, 2]], t[:, [3, 4, 5]]])
+        p = mesh.points
+        return ax.tripcolor(Triangulation(p[:, 0], p[:, 1], sub), E(p[:, 0], p[:, 1]),
+                            shading="gouraud", norm=norm, cmap="viridis")
+    z_b, z_top = eye_shape.z_bottom, float(eye_shape.h(0.0))
+    r = np.linspace(0.0, eye_shape.R_eye, int(n_grid * eye_shape.R_eye) + 1)
+    z = np.linspace(z_b, z_top, int(n_grid * (z_top - z_b)) + 1)
+    R, Z = np.meshgrid(r, z)
+    vals = np.ma.masked_where(Z > eye_shape.h(r)[None, :], E(R, Z))
+    return ax.imshow(vals, origin="lower", extent=(r[0], r[-1], z[0], z[-1]), norm=norm,
+                     cmap="viridis", interpolation="nearest")
+
+
+def _region_lines(ax, E):
+    phi = np.linspace(0.0, np.pi / 2, 800)
+    zs = E.z_s
+    for rho, style, color, label in (
+            (E.rho_out(phi), "-", "k", "Gamma_out"),
+            (E.rho_mid(phi), "--", "w", f"Gamma_mid (normal offset {E.d_mid:g} cm)"),
+            (np.full_like(phi, E.d_cent), ":", "w", f"Gamma_cent (rho = d_cent = {E.d_cent:.3g} cm)")):
+        ax.plot(rho * np.cos(phi), zs + rho * np.sin(phi), style, color=color, lw=1.0, label=label)
+    for ang, name, color in ((E.phi_05, "phi_0.5", "C3"), (E.phi_07, "phi_0.7", "C1")):
+        rho = float(E.rho_out(ang))
+        ax.plot([E.d_cent * np.cos(ang), rho * np.cos(ang)], [zs + E.d_cent * np.sin(ang), zs + rho * np.sin(ang)],
+                color=color, lw=1.2, label=f"ray {name} = {np.degrees(ang):.2f} deg (limbus bound)")
