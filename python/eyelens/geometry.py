@@ -184,10 +184,15 @@ class LensShape:
             raise ParameterError(
                 f"lens.z_lens = {self.z_lens}: must be < -R_lens^2/(2 K) = {z_min:.6g} cm "
                 f"for an ellipse with apex radius lens.K = {self.K}")
-        if not self.R_lens < self.a:
+        # (R_lens, z_lens) is on the upper half of the ellipse only if z_lens + b >= 0, i.e.
+        # z_lens >= -R_lens^2/K; at equality R_lens = sqrt(K b) and g' is infinite there. A
+        # deeper sag gives a b whose g(R_lens) is not z_lens (the point lies on the lower half).
+        z_max_sag = -self.R_lens**2 / self.K
+        if not self.z_lens > z_max_sag:
             raise ParameterError(
-                f"lens.R_lens = {self.R_lens}: the lens is wider than its own posterior ellipse "
-                f"(radial semi-axis sqrt(K b) = {self.a:.6g} cm); decrease lens.R_lens or |lens.z_lens|")
+                f"lens.z_lens = {self.z_lens}: must be > -R_lens^2/K = {z_max_sag:.6g} cm, otherwise "
+                f"the lens (lens.R_lens = {self.R_lens}) is at least as wide as its own posterior "
+                "ellipse; decrease lens.R_lens or |lens.z_lens|")
 
     @property
     def b(self) -> float:
@@ -242,6 +247,8 @@ class Thickness:
         check_range("lens.thickness.tau_cent", tau_cent, 1.0, 2000.0)
         check_range("lens.thickness.tau_max", tau_max, 1.0, 2000.0)
         check_range("lens.thickness.tau_inc", tau_inc, 0.0, 2000.0)
+        check_range("lens.thickness.r_inc", r_inc, 0.0, 2.0)
+        check_range("lens.thickness.r_max", r_max, 0.0, 2.0)
         t = Thickness("paper", params=(tau_cent, tau_inc, r_inc, c_inc, tau_max, r_max, c_max))
         r = np.linspace(0, 2.0, 2001)
         if np.min(t.eval(r)[0]) <= 0:
@@ -251,8 +258,11 @@ class Thickness:
     @staticmethod
     def tabulated(r, tau_um) -> "Thickness":
         """Even cubic interpolant through samples (r_i [cm], tau_i [um]); r_0 must be 0."""
-        r = np.asarray(r, dtype=float)
-        t = np.asarray(tau_um, dtype=float)
+        try:
+            r = np.asarray(r, dtype=float)
+            t = np.asarray(tau_um, dtype=float)
+        except (TypeError, ValueError):
+            raise ParameterError("lens.thickness.r and lens.thickness.tau must be arrays of numbers") from None
         if r.ndim != 1 or t.shape != r.shape:
             raise ParameterError("lens.thickness.r and lens.thickness.tau must be 1-D and of equal length")
         if r.size < 3:

@@ -96,7 +96,7 @@ def thickness_figure(path, thickness: Thickness | None = None, R_lens: float = 0
     ax.axvspan(0.5, 0.7, color="0.92", label="limbus (0.5 <= r <= 0.7 cm)")
     ax.plot(r, tau, lw=1.8, label="varying profile (Eq. thickness)")
     ax.axhline(constant_um, color="k", ls="--", lw=1, label=f"constant {constant_um:g} µm")
-    ax.plot(r[i], tau[i], "v", color="C3", label=f"max {tau[i]:.1f} um at r = {r[i]:.3f} cm")
+    ax.plot(r[i], tau[i], "v", color="C3", label=f"max {tau[i]:.1f} µm at r = {r[i]:.3f} cm")
     ax.plot([0, R_lens], [tau[0], tau[-1]], "o", color="C2",
             label=f"centre {tau[0]:.2f} µm, edge {tau[-1]:.2f} µm")
     ax.set(xlabel="r [cm]", ylabel="lens thickness tau [µm]", xlim=(0, R_lens), ylim=(0, 1.1 * tau[i]))
