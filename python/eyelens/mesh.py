@@ -204,12 +204,13 @@ class _Surface:
             t = np.clip(t, self._angle(p.r1), self._angle(p.r0))
             out[:, 0] = self.R_s * np.cos(t)
             out[:, 1] = self.z_s + self.R_s * np.sin(t)
-            ends = np.isclose(t, self._angle(p.r1), rtol=0, atol=1e-15)
-            out[ends] = (p.r1, self.h(p.r1))  # keep the end (a geometry point) exact
         else:
             r = np.clip(xy[:, 0], p.r0, p.r1)
             out[:, 0] = r
             out[:, 1] = self.h(r)
+        for r_end in (p.r0, p.r1):   # gmsh puts the piece ends (geometry points) exactly
+            end = np.array([r_end, float(self.h(r_end))])
+            out[np.all(xy == end, axis=1)] = end
         return out
 
 

@@ -82,12 +82,13 @@ class HeterogeneousModulus:
         rm, zm = r - self.d_mid * nr, h - self.d_mid * nz
         phi_o, rho_o = np.arctan2(h - self.z_s, r), np.hypot(r, h - self.z_s)
         phi_m, rho_m = np.arctan2(zm - self.z_s, rm), np.hypot(rm, zm - self.z_s)
-        # The limbus is concave with radius >= 0.237 cm for the paper's eyes (NOTES.md 1.4); a
-        # thicker layer folds the offset curve, and then rays no longer cross it once.
+        # The inward offset folds where d_mid exceeds the radius of curvature of a convex part
+        # of Gamma_out (0.340 cm at r = 0.666 for the average eye); rays then cross it more
+        # than once and rho_mid(phi) is not defined.
         if np.any(np.diff(phi_m) >= 0) or np.any(rm < -1e-12):
             raise ParameterError(
                 f"eye.heterogeneous.d_mid = {self.d_mid}: the inward offset of the ocular surface "
-                "by d_mid folds over itself (d_mid exceeds a radius of curvature of the limbus)")
+                "by d_mid folds over itself (d_mid exceeds a radius of curvature of the surface)")
         self._phi_out, self._rho_out = phi_o[::-1], rho_o[::-1]
         self._phi_mid, self._rho_mid = phi_m[::-1], rho_m[::-1]
         self._phi_mid[-1] = math.pi / 2  # the apex offset lies on the axis exactly
