@@ -77,6 +77,17 @@ def test_triangles_positively_oriented_and_curved_jacobian_positive(case):
         assert np.all(jacobian_det(m.points, m.triangles, x, y) > 0)
 
 
+def test_orientation_fix_flips_clockwise_p2_triangles():
+    from eyelens.mesh import _orient
+
+    # A curved clockwise triangle: v0 v2 v1 order of a CCW one, with its mids to match.
+    pts = np.array([[0, 0], [1, 0], [0, 1], [0.5, -0.05], [0.5, 0.5], [0, 0.5]], dtype=float)
+    cw = np.array([[0, 2, 1, 5, 4, 3]])
+    fixed = _orient(pts, cw.copy())
+    assert fixed.tolist() == [[0, 1, 2, 3, 4, 5]]
+    assert all(jacobian_det(pts, fixed, x, y)[0] > 0 for x, y in QUAD_POINTS)
+
+
 def test_no_orphans_and_corners_first(case):
     _, m = case
     assert np.array_equal(np.unique(m.triangles), np.arange(m.n_nodes))

@@ -322,9 +322,7 @@ def mesh_eye(eye: EyeShape, size: float | None = DEFAULT_SIZE, *, surface_size: 
     pieces = _pieces(eye, s.lens_zone, tuple(breakpoints))
     with _GMSH_LOCK:
         raw = _run_gmsh(eye, pieces, s)
-    mesh = _assemble(eye, pieces, raw)
-    object.__setattr__(mesh, "meta", _meta(eye, s, pieces))
-    return mesh
+    return _assemble(eye, pieces, raw, _meta(eye, s, pieces))
 
 
 def _meta(eye, s: _Sizes, pieces) -> dict:
@@ -465,7 +463,7 @@ def _extract(gmsh, curves) -> dict:
 
 
 # -- from gmsh tags to a compact, checked Mesh -----------------------------------------------------
-def _assemble(eye: EyeShape, pieces, raw) -> Mesh:
+def _assemble(eye: EyeShape, pieces, raw, meta: dict) -> Mesh:
     tag_xy = np.zeros((raw["tags"].max() + 1, 2))
     tag_xy[raw["tags"]] = raw["xy"]
     tri = raw["tri"]
@@ -494,7 +492,7 @@ def _assemble(eye: EyeShape, pieces, raw) -> Mesh:
     axis = axis[np.argsort(points[axis, 1])]
     bottom = bottom[np.argsort(points[bottom, 0])]
     return Mesh(points=points, triangles=tri, surface_edges=edges, axis_nodes=axis,
-                bottom_nodes=bottom, n_vertices=int(corners.size))
+                bottom_nodes=bottom, n_vertices=int(corners.size), meta=meta)
 
 
 def _order_surface(points, e):

@@ -51,7 +51,7 @@ def eye_geometry_figure(path, eyes=None, lenses=None, base_eye=None, shift=0.1,
         r = _surface_r(e)
         dz = -shift * k
         line, = ax_a.plot(r, e.h(r) + dz, lw=1.6,
-                          label=_EYE_LABELS.get(name, name) + (f" (shifted {dz:+.2g} cm)" if k else ""))
+                          label=_EYE_LABELS.get(name, name) + (f" ({dz:+.2g} cm)" if k else ""))
         rl = np.array([e.r_cornea, e.r_sclera])
         ax_a.plot(rl, e.h(rl) + dz, "o", ms=5, mfc="white", color=line.get_color())
     for rb in {e.r_cornea for e in eyes.values()} | {e.r_sclera for e in eyes.values()}:
@@ -60,7 +60,7 @@ def eye_geometry_figure(path, eyes=None, lenses=None, base_eye=None, shift=0.1,
     ax_a.text(0.7, 1.01, "r = 0.7", transform=ax_a.get_xaxis_transform(), ha="center", fontsize=8)
     ax_a.set(xlabel="r [cm]", ylabel="z [cm]", aspect="equal")
     ax_a.set_title("A  ocular surfaces z = h(r) (o: limbus bounds)", loc="left", pad=14)
-    ax_a.legend(fontsize=8, loc="lower left")
+    ax_a.legend(fontsize=8, loc="lower left", title="surface (vertical shift)", title_fontsize=8)
 
     r = _surface_r(base_eye)
     ax_b.plot(r, base_eye.h(r), color="k", lw=1.4, label="average eye h(r)")
