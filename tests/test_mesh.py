@@ -9,7 +9,7 @@ import pytest
 from scipy.integrate import quad
 
 from eyelens.errors import ParameterError
-from eyelens.geometry import EYE_PRESETS, eye
+from eyelens.geometry import EYE_PRESETS, EyeShape, eye
 from eyelens.mesh import Mesh, mesh_eye
 
 COARSE = 0.02  # ~340 vertices for the average eye
@@ -257,7 +257,7 @@ def test_load_rejects_foreign_file(tmp_path):
     (dict(growth=1.0), "mesh.growth"),
     (dict(growth=float("inf")), "mesh.growth"),
     (dict(lens_zone=0.0), "mesh.lens_zone"),
-    (dict(lens_zone=1.5), "mesh.lens_zone"),
+    (dict(lens_zone=25.0), "mesh.lens_zone"),
     (dict(breakpoints=(1.2,)), "mesh.breakpoints"),
 ])
 def test_bad_parameters_name_the_key(kwargs, key):
@@ -268,6 +268,16 @@ def test_bad_parameters_name_the_key(kwargs, key):
 def test_vertex_limit_message_is_actionable():
     with pytest.raises(ParameterError, match=r"more than the limit 2e\+06"):
         mesh_eye(eye("average"), 2e-5)
+
+
+def test_too_coarse_for_a_sharply_curved_surface():
+    # Found by a random sweep: a strongly oblate cornea on a narrow domain at size 0.2 cm.
+    e = EyeShape(K_c=0.6818030412385483, e2=0.7954568973280204, R_s=3.7433711512003116,
+                 r_cornea=0.16461321765308737, r_sclera=0.38227220671140627, R_eye=0.528261786962453,
+                 sag_chord=0.407404965853043, sag=0.3472475522819752)
+    with pytest.raises(ParameterError, match=r"mesh\.size = 0\.2: .* inverted"):
+        mesh_eye(e, 0.2)
+    assert mesh_eye(e, 0.05).n_vertices > 0
 
 
 def test_rejects_non_eye():

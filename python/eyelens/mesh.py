@@ -4,11 +4,13 @@ Omega lies under Gamma_out (z = h(r), 0 <= r <= R_eye), above Gamma_in,h (z = h(
 the right of the axis Gamma_in,v (r = 0). Lengths are in cm.
 
 Gamma_out is handed to gmsh as Catmull-Rom splines through many points of h (one spline per
-smooth piece), so gmsh sees a smooth curve. After ``setOrder(2)`` every node on Gamma_out, corner
-or mid-edge, is moved onto the exact h: vertically where Gamma_out is a graph of moderate slope
-(cornea, limbus), radially about the scleral centre on the sclera, where the average sclera
-turns vertical at R_eye. The moves are of the size of the spline error (~1e-7 cm), far below
-any element size, and every element's Jacobian is checked afterwards.
+smooth piece, with breaks at the limbus bounds and at lens_zone), so gmsh sees a smooth curve.
+After ``setOrder(2)`` every node on Gamma_out, corner or mid-edge, is moved onto the exact h:
+vertically where Gamma_out is a graph of moderate slope (cornea, limbus), radially about the
+scleral centre on the sclera, where the average sclera turns vertical at R_eye (and the flat
+sclera meets the bottom in a 16 degree wedge). The moves are of the size of the spline error
+(at most ~1e-8 cm), far below any element size, and every curved element's Jacobian is checked
+afterwards.
 
 Element size (NOTES.md S13): ``size`` on Gamma_out for r <= lens_zone, growing linearly along
 the surface to ``surface_size`` at R_eye, and growing inward by the factor ``growth`` per
@@ -245,7 +247,8 @@ def _check_sizes(eye, size, surface_size, interior_size, lens_zone, growth, brea
     check_range("mesh.surface_size", surface_size, size, 0.5, lo_name="mesh.size")
     check_range("mesh.interior_size", interior_size, surface_size, 1.0, lo_name="mesh.surface_size")
     check_range("mesh.growth", growth, 1.02, 2.0)
-    check_range("mesh.lens_zone", lens_zone, 0.0, eye.R_eye, lo_open=True, hi_name="eye.R_eye")
+    # A lens zone reaching past the rim refines all of Gamma_out.
+    lens_zone = min(check_range("mesh.lens_zone", lens_zone, 0.0, 20.0, lo_open=True), eye.R_eye)
     for b in breakpoints:
         check_range("mesh.breakpoints", b, 0.0, eye.R_eye, lo_open=True, hi_open=True,
                     hi_name="eye.R_eye")
@@ -295,7 +298,7 @@ def mesh_eye(eye: EyeShape, size: float | None = DEFAULT_SIZE, *, surface_size: 
     interior_size : float, optional
         Largest element size, reached deep inside [cm] (default 25 * size, at most 0.25).
     lens_zone : float
-        Radius up to which Gamma_out is meshed at ``size`` [cm].
+        Radius up to which Gamma_out is meshed at ``size`` [cm]; values >= R_eye refine all of it.
     growth : float
         Ratio of the sizes of successive element layers going inward from Gamma_out.
     breakpoints : sequence of float
@@ -309,7 +312,15 @@ def mesh_eye(eye: EyeShape, size: float | None = DEFAULT_SIZE, *, surface_size: 
     Raises
     ------
     ParameterError
-        For sizes out of range, or a mesh that would exceed ~2e6 vertices.
+        For sizes out of range, a mesh that would exceed ~2e6 vertices, or elements too
+        coarse for the curvature of Gamma_out (a curved triangle would be inverted).
+
+    Notes
+    -----
+    gmsh keeps global state: calls are serialized by a lock, and if the caller has already
+    initialized gmsh, its session is reused (a temporary model, removed afterwards) and this
+    function's options stay set. The same input gives the same mesh (single-threaded gmsh,
+    fixed options) for a given gmsh version.
     """
     if not isinstance(eye, EyeShape):
         raise ParameterError(f"eye: expected an EyeShape, got {type(eye).__name__}")
@@ -484,7 +495,7 @@ def _assemble(eye: EyeShape, pieces, raw, meta: dict) -> Mesh:
         edges.append(e)
     edges = _order_surface(points, np.concatenate(edges))
     tri = _orient(points, tri)
-    _check_valid(points, tri)
+    _check_valid(points, tri, meta["size"])
     axis = np.unique(new[raw["axis"]])
     bottom = np.unique(new[raw["bottom"]])
     points[axis, 0] = 0.0               # exactly on the axis (gmsh may leave 1e-17 offsets)
@@ -519,9 +530,13 @@ _CHECK_POINTS = np.array([
     [0.0, 0.0], [1.0, 0.0], [0.0, 1.0]])
 
 
-def _check_valid(points, tri):
+def _check_valid(points, tri, size):
+    """Curved elements invert where Gamma_out bends sharply on the scale of an element."""
     det = p2_jacobian(points, tri, _CHECK_POINTS)
     bad = np.flatnonzero(np.min(det, axis=1) <= 0)
     if bad.size:
-        raise RuntimeError(f"mesh: {bad.size} curved triangles have a non-positive Jacobian "
-                           f"(first at {points[tri[bad[0], 0]]})")
+        r, z = points[tri[bad[0], 0]]
+        raise ParameterError(
+            f"mesh.size = {size}: {bad.size} curved triangles would be inverted (first near r = {r:.4g}, "
+            f"z = {z:.4g} cm), the ocular surface bends too sharply for this element size; "
+            "decrease mesh.size (or mesh.surface_size)")
