@@ -253,7 +253,8 @@ def test_load_rejects_foreign_file(tmp_path):
     (dict(size=2e-5), "mesh.size"),                      # ~1e7 vertices: refused before meshing
     (dict(size=1e-4, interior_size=1e-4, surface_size=1e-4), "mesh.size"),
     (dict(size=0.01, surface_size=0.005), "mesh.surface_size"),
-    (dict(size=0.01, interior_size=0.02), "mesh.interior_size"),  # below surface_size = 0.075
+    (dict(size=0.01, interior_size=0.005), "mesh.interior_size"),
+    (dict(size=0.01, surface_size=0.05, interior_size=0.02), "mesh.interior_size"),
     (dict(growth=1.0), "mesh.growth"),
     (dict(growth=float("inf")), "mesh.growth"),
     (dict(lens_zone=0.0), "mesh.lens_zone"),
@@ -263,6 +264,11 @@ def test_load_rejects_foreign_file(tmp_path):
 def test_bad_parameters_name_the_key(kwargs, key):
     with pytest.raises(ParameterError, match=key.replace(".", r"\.")):
         mesh_eye(eye("average"), **kwargs)
+
+
+def test_interior_size_below_default_surface_size_caps_it():
+    m = mesh_eye(eye("average"), 0.01, interior_size=0.02)
+    assert m.meta["surface_size"] == 0.02 and m.meta["interior_size"] == 0.02
 
 
 def test_vertex_limit_message_is_actionable():

@@ -240,11 +240,13 @@ class _Sizes:
 def _check_sizes(eye, size, surface_size, interior_size, lens_zone, growth, breakpoints) -> _Sizes:
     size = DEFAULT_SIZE if size is None else size
     check_range("mesh.size", size, 1e-5, 0.2)
+    if interior_size is not None:
+        check_range("mesh.interior_size", interior_size, size, 1.0, lo_name="mesh.size")
     if surface_size is None:
-        surface_size = max(min(SURFACE_RATIO * size, SURFACE_CAP), size)
+        surface_size = max(min(SURFACE_RATIO * size, SURFACE_CAP, interior_size or math.inf), size)
+    check_range("mesh.surface_size", surface_size, size, 0.5, lo_name="mesh.size")
     if interior_size is None:
         interior_size = max(min(INTERIOR_RATIO * size, INTERIOR_CAP), surface_size)
-    check_range("mesh.surface_size", surface_size, size, 0.5, lo_name="mesh.size")
     check_range("mesh.interior_size", interior_size, surface_size, 1.0, lo_name="mesh.surface_size")
     check_range("mesh.growth", growth, 1.02, 2.0)
     # A lens zone reaching past the rim refines all of Gamma_out.
@@ -294,7 +296,8 @@ def mesh_eye(eye: EyeShape, size: float | None = DEFAULT_SIZE, *, surface_size: 
         Element size on Gamma_out for r <= lens_zone [cm]; the resolution parameter
         (None: 0.004, about 1,750 vertices for the average eye).
     surface_size : float, optional
-        Element size on Gamma_out at r = R_eye [cm] (default 7.5 * size, at most 0.1).
+        Element size on Gamma_out at r = R_eye [cm] (default 7.5 * size, at most 0.1 and
+        at most interior_size).
     interior_size : float, optional
         Largest element size, reached deep inside [cm] (default 25 * size, at most 0.25).
     lens_zone : float
