@@ -273,6 +273,9 @@ class Thickness:
             raise ParameterError(f"lens.thickness.r must start at 0 (got {r[0]}): the profile is even about the axis")
         if np.any(np.diff(r) <= 0):
             raise ParameterError("lens.thickness.r must be strictly increasing (no duplicates, sorted)")
+        if np.any(np.diff(r) < 1e-6):
+            # closer samples make the spline's divided differences overflow
+            raise ParameterError("lens.thickness.r: samples must be at least 1e-6 cm apart")
         if np.any(t <= 0) or np.any(t > 2000):
             raise ParameterError("lens.thickness.tau must lie in (0, 2000] um")
         obj = Thickness("tabulated", r=tuple(r), values_um=tuple(t))
