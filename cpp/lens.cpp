@@ -366,40 +366,52 @@ struct Shooter {
 };
 
 // ---------------------------------------------------------------------------------------------
-// Brent's method on a bracket [a, b] with f(a) f(b) < 0; f may be +-inf (a guard fired), in
-// which case only its sign is used and the step is a bisection.
+// Brent's method (zeroin) on a bracket with f(a) f(b) <= 0. f may be +-inf (a guard fired):
+// then only its sign is used and the step is a bisection. F carries step-sequence noise of about
+// ftol, so the bracket is only narrowed to ftol/|F'| (at least tol): finer digits are noise.
+struct Root {
+    double x, f;      // best estimate and F there
+    double xc, fc;    // the other end of the final bracket
+};
+
 template <class Fn>
-std::pair<double, double> brent(Fn&& f, double a, double fa, double b, double fb, double tol, double ftol,
-                                int max_iter, double& other_end, double& f_other) {
-    if (std::fabs(fa) < std::fabs(fb)) { std::swap(a, b); std::swap(fa, fb); }
-    double c = a, fc = fa, d = a;
-    bool bisected = true;
-    for (int it = 0; it < max_iter; ++it) {
-        if (std::fabs(fb) <= ftol || std::fabs(b - a) <= tol) { other_end = a; f_other = fa; return {b, fb}; }
-        double s;
-        const bool finite = std::isfinite(fa) && std::isfinite(fb);
-        if (!finite) {
-            s = 0.5 * (a + b);
-        } else if (fa != fc && fb != fc && std::isfinite(fc)) {  // inverse quadratic interpolation
-            s = a * fb * fc / ((fa - fb) * (fa - fc)) + b * fa * fc / ((fb - fa) * (fb - fc)) +
-                c * fa * fb / ((fc - fa) * (fc - fb));
-        } else {  // secant
-            s = b - fb * (b - a) / (fb - fa);
+Root brent(Fn&& f, double a, double fa, double b, double fb, double tol, double ftol, int max_iter) {
+    double c = a, fc = fa, d = b - a, e = d;
+    double slope = 0;  // |dF/dSigma| from the last bracket secant that stands well above the noise
+    for (int it = 0; it <= max_iter; ++it) {
+        if ((fb > 0) == (fc > 0) && fb != 0) { c = a; fc = fa; d = e = b - a; }  // keep b, c apart in sign
+        if (std::fabs(fc) < std::fabs(fb)) { a = b; b = c; c = a; fa = fb; fb = fc; fc = fa; }
+        const bool finite = std::isfinite(fb) && std::isfinite(fc) && std::isfinite(fa);
+        if (finite && std::fabs(fb - fc) > 100 * ftol) slope = std::fabs(fb - fc) / std::fabs(b - c);
+        const double xtol = slope > 0 ? std::max(tol, ftol / slope) : tol;
+        const double tol1 = 0.5 * xtol + 2 * std::numeric_limits<double>::epsilon() * std::fabs(b);
+        const double m = 0.5 * (c - b);
+        if (std::fabs(m) <= tol1 || std::fabs(fb) <= ftol) return {b, fb, c, fc};
+        if (it == max_iter) break;
+        if (finite && std::fabs(e) >= tol1 && std::fabs(fa) > std::fabs(fb)) {
+            const double sr = fb / fa;
+            double p, q;
+            if (a == c) {  // secant
+                p = 2 * m * sr;
+                q = 1 - sr;
+            } else {  // inverse quadratic interpolation through a, b, c
+                const double qa = fa / fc, rb = fb / fc;
+                p = sr * (2 * m * qa * (qa - rb) - (b - a) * (rb - 1));
+                q = (qa - 1) * (rb - 1) * (sr - 1);
+            }
+            if (p > 0) q = -q; else p = -p;
+            // Accept the interpolation only if it stays well inside and shrinks fast enough.
+            if (2 * p < std::min(3 * m * q - std::fabs(tol1 * q), std::fabs(e * q))) { e = d; d = p / q; }
+            else { d = m; e = m; }
+        } else {
+            d = m; e = m;
         }
-        const double q = 0.25 * (3 * a + b);
-        const bool outside = !((s > std::min(q, b) && s < std::max(q, b)));
-        const bool slow = bisected ? std::fabs(s - b) >= 0.5 * std::fabs(b - c)
-                                   : std::fabs(s - b) >= 0.5 * std::fabs(c - d);
-        const bool tiny = bisected ? std::fabs(b - c) < tol : std::fabs(c - d) < tol;
-        bisected = !finite || outside || slow || tiny;
-        if (bisected) s = 0.5 * (a + b);
-        const double fs = f(s);
-        d = c; c = b; fc = fb;
-        if ((fa < 0) != (fs < 0)) { b = s; fb = fs; } else { a = s; fa = fs; }
-        if (std::fabs(fa) < std::fabs(fb)) { std::swap(a, b); std::swap(fa, fb); }
+        a = b; fa = fb;
+        b += std::fabs(d) > tol1 ? d : std::copysign(tol1, m);
+        fb = f(b);
     }
-    fail("no_root", "Brent's method did not reach |dSigma| <= " + num(tol) + " in " + std::to_string(max_iter) +
-                        " iterations; bracket [" + num(std::min(a, b)) + ", " + num(std::max(a, b)) + "]");
+    fail("no_root", "Brent's method did not close the bracket [" + num(std::min(b, c)) + ", " + num(std::max(b, c)) +
+                        "] in " + std::to_string(max_iter) + " iterations");
 }
 
 std::string shot_word(double f) {
@@ -412,12 +424,13 @@ double residual_tol(const LensOptions& o, double R_ref) {
     return o.residual_tol > 0 ? o.residual_tol : o.rtol * R_ref;
 }
 
-// Expand [lo, hi] about 1 until F changes sign, or give up with the reason.
+// Expand [lo, hi] about 1 until F changes sign, or give up with the reason. F increases with
+// Sigma (NOTES.md 4.4), so a bracket with F > 0 at both ends is moved down, F < 0 up.
 void bracket(Shooter& sh, double& lo, double& flo, double& hi, double& fhi, long& rhs, int& shots) {
+    auto brackets = [&] { return (flo <= 0 && fhi >= 0) || (flo >= 0 && fhi <= 0); };
     flo = sh.F(lo, rhs, shots);
     fhi = sh.F(hi, rhs, shots);
-    for (int k = 0; k < sh.opt.max_bracket_expansions && !(flo <= 0 && fhi >= 0); ++k) {
-        if (flo > 0 && fhi < 0) break;  // F decreasing: not this model's F, expansion won't help
+    for (int k = 0; k < sh.opt.max_bracket_expansions && !brackets(); ++k) {
         if (flo > 0) {
             hi = lo; fhi = flo;
             lo = std::max(1 - 2 * (1 - lo), 0.5 * lo);
@@ -428,7 +441,7 @@ void bracket(Shooter& sh, double& lo, double& flo, double& hi, double& fhi, long
             fhi = sh.F(hi, rhs, shots);
         }
     }
-    if (flo <= 0 && fhi >= 0) return;
+    if (brackets()) return;
     const std::string where = "F(" + num(lo) + "): " + shot_word(flo) + "; F(" + num(hi) + "): " + shot_word(fhi);
     if (std::isinf(flo) && std::isinf(fhi))
         fail("surface_domain", "every shot left the surface domain, no Sigma bracket found; " + where);
@@ -512,16 +525,16 @@ LensSolution solve_lens(const Surface& H, const LensPosterior& g, const Thicknes
     int shots = 0;
     double lo = opt.sigma_lo, hi = opt.sigma_hi, flo, fhi;
     bracket(sh, lo, flo, hi, fhi, rhs, shots);
-    double other, f_other;
     auto Fn = [&](double S) { return sh.F(S, rhs, shots); };
-    const auto [Sigma, F] = brent(Fn, lo, flo, hi, fhi, opt.shoot_tol, residual_tol(opt, R_ref),
-                                   opt.max_shoot_iterations, other, f_other);
-    if (!std::isfinite(F) || !std::isfinite(f_other))
+    const Root root = brent(Fn, lo, flo, hi, fhi, opt.shoot_tol, residual_tol(opt, R_ref), opt.max_shoot_iterations);
+    const double Sigma = root.x;
+    if (!std::isfinite(root.f) || !std::isfinite(root.fc))
         fail("surface_domain", "no conforming lens: F(Sigma) = T(R_lens) changes sign only where the shots stop "
-                               "reaching the lens edge (Sigma = " + num(Sigma) + ": " + shot_word(F) + "; Sigma = " +
-                               num(other) + ": " + shot_word(f_other) + "); the usable surface ends at R = " +
-                               num(sh.ode.R_steep) + " cm (|H'| >= max_surface_slope = " +
-                               num(opt.max_surface_slope) + " or R_eye = " + num(sh.ode.R_eye) + " cm)");
+                               "reaching the lens edge (Sigma = " + num(root.x) + ": " + shot_word(root.f) +
+                               "; Sigma = " + num(root.xc) + ": " + shot_word(root.fc) +
+                               "); the usable surface ends at R = " + num(sh.ode.R_steep) +
+                               " cm (|H'| >= max_surface_slope = " + num(opt.max_surface_slope) + " or R_eye = " +
+                               num(sh.ode.R_eye) + " cm)");
 
     // 4. The converged shot again, now with output at the grid (deterministic: same steps, same F).
     LensShot shot = sh.shoot(Sigma, s_grid);
