@@ -126,7 +126,7 @@ struct EyeSolver::Impl {
     Eigen::VectorXd E_qp;
     Eigen::CholmodSupernodalLLT<Eigen::SparseMatrix<double>, Eigen::Lower> llt;
     bool analyzed = false, factorized = false;
-    double t_assembly = 0, t_factor = 0, t_solve = 0;
+    double t_assembly = 0, t_analyze = 0, t_factor = 0, t_solve = 0;
 
     std::once_flag locator_once;
     std::unique_ptr<PointLocator> loc;
@@ -307,14 +307,16 @@ void EyeSolver::Impl::factorize() {
     if (!analyzed) {
         llt.analyzePattern(K);
         analyzed = true;
+        t_analyze = seconds_since(t0);
     }
+    const auto t1 = Clock::now();
     llt.factorize(K);
     if (llt.info() != Eigen::Success)
         throw SolverFailure("factorization",
                             "factorization: the stiffness matrix is not positive definite (CHOLMOD failed); "
                             "check the Dirichlet nodes and the modulus");
     factorized = true;
-    t_factor = seconds_since(t0);
+    t_factor = seconds_since(t1);
 }
 
 EyeSolver::EyeSolver(P2Mesh mesh, double nu, int quadrature_degree) : impl_(std::make_unique<Impl>()) {
@@ -517,6 +519,7 @@ std::vector<int> EyeSolver::surface_nodes() const {
 
 int EyeSolver::n_dofs() const { return static_cast<int>(impl_->free_dofs.size()); }
 double EyeSolver::assembly_seconds() const { return impl_->t_assembly; }
+double EyeSolver::analysis_seconds() const { return impl_->t_analyze; }
 double EyeSolver::factorization_seconds() const { return impl_->t_factor; }
 double EyeSolver::solve_seconds() const { return impl_->t_solve; }
 

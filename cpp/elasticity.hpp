@@ -86,7 +86,8 @@ public:
     std::vector<int> surface_nodes() const;  // Gamma_out nodes sorted by r
     int n_dofs() const;                      // free unknowns after eliminating Dirichlet dofs
     double assembly_seconds() const;
-    double factorization_seconds() const;
+    double analysis_seconds() const;         // fill-reducing ordering + symbolic factorization (once)
+    double factorization_seconds() const;    // last numeric factorization
     double solve_seconds() const;            // last call of solve()
     const PointLocator& locator() const;     // built on first use
 

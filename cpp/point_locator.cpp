@@ -46,7 +46,7 @@ PointLocator::PointLocator(const P2Mesh& mesh) : mesh_(mesh) {
         for (const auto& ed : edge)
             bulge += (X.row(ed[2]) - 0.5 * (X.row(ed[0]) + X.row(ed[1]))).norm();
         diam_[e] = (hi - lo).norm();
-        const double pad = bulge + 1e-3 * diam_[e];  // 1e-3 covers any acceptance tol used
+        const double pad = bulge + kMaxTol * diam_[e];
         box[e] << lo(0) - pad, hi(0) + pad, lo(1) - pad, hi(1) + pad;
     }
     double rmin = std::numeric_limits<double>::infinity(), rmax = -rmin, zmin = rmin, zmax = -rmin;
@@ -109,6 +109,7 @@ bool PointLocator::try_element(int e, double r, double z, double tol, Hit& hit, 
 
 PointLocator::Hit PointLocator::locate(double r, double z, double tol) const {
     Hit best;
+    tol = std::min(tol, kMaxTol);
     if (!std::isfinite(r) || !std::isfinite(z)) return best;
     const double fi = (r - r0_) / cell_, fj = (z - z0_) / cell_;
     if (fi < 0 || fj < 0 || fi >= nr_ || fj >= nz_) return best;

@@ -21,6 +21,7 @@ public:
     // P2 edges, so points on the true boundary may sit just outside. The returned reference
     // point is the nearest point of the reference triangle (no extrapolation).
     Hit locate(double r, double z, double tol = 1e-6) const;
+    static constexpr double kMaxTol = 0.05;  // largest tol the bucket padding supports
 
 private:
     const P2Mesh& mesh_;

@@ -28,9 +28,10 @@ p2::Nodes element_nodes(const P2Mesh& m, int e) {
     return X;
 }
 
-// The locator pads its buckets by 1e-3 element sizes, so larger tolerances would miss points.
 void check_tol(double tol) {
-    if (!(tol >= 0 && tol <= 1e-3)) throw std::invalid_argument("tol = " + std::to_string(tol) + ": allowed range is [0, 1e-3]");
+    if (!(tol >= 0 && tol <= PointLocator::kMaxTol))
+        throw std::invalid_argument("tol = " + std::to_string(tol) + ": allowed range is [0, " +
+                                    std::to_string(PointLocator::kMaxTol) + "]");
 }
 
 }  // namespace

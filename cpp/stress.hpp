@@ -20,7 +20,9 @@ Eigen::MatrixXd recover_stresses(const EyeSolver& eye, const Eigen::MatrixX2d& u
 
 // Evaluate a nodal field (one column per component) at arbitrary points (r, z) by P2
 // interpolation. Points within tol * (element diameter) of the mesh are found (curved
-// boundaries), points farther outside get NaN.
+// boundaries), points farther outside get NaN; tol in [0, 0.05]. Points on the true curved
+// boundary lie off the P2 edges by up to ~1e-3 of the element size on coarse meshes where
+// h''' is large (the limbus), and by ~1e-5 at 0.004 cm.
 Eigen::MatrixXd evaluate_at_points(const EyeSolver& eye, const Eigen::MatrixXd& nodal,
                                    const Eigen::MatrixX2d& points, double tol = 1e-6);
 
