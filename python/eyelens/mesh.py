@@ -4,11 +4,13 @@ Omega lies under Gamma_out (z = h(r), 0 <= r <= R_eye), above Gamma_in,h (z = h(
 the right of the axis Gamma_in,v (r = 0). Lengths are in cm.
 
 Gamma_out is handed to gmsh as Catmull-Rom splines through many points of h (one spline per
-smooth piece), so gmsh sees a smooth curve. After ``setOrder(2)`` every node on Gamma_out, corner
-or mid-edge, is moved onto the exact h: vertically where Gamma_out is a graph of moderate slope
-(cornea, limbus), radially about the scleral centre on the sclera, where the average sclera
-turns vertical at R_eye. The moves are of the size of the spline error (~1e-7 cm), far below
-any element size, and every element's Jacobian is checked afterwards.
+smooth piece, with breaks at the limbus bounds and at lens_zone), so gmsh sees a smooth curve.
+After ``setOrder(2)`` every node on Gamma_out, corner or mid-edge, is moved onto the exact h:
+vertically where Gamma_out is a graph of moderate slope (cornea, limbus), radially about the
+scleral centre on the sclera, where the average sclera turns vertical at R_eye (and the flat
+sclera meets the bottom in a 16 degree wedge). The moves are of the size of the spline error
+(at most ~1e-8 cm), far below any element size, and every curved element's Jacobian is checked
+afterwards.
 
 Element size (NOTES.md S13): ``size`` on Gamma_out for r <= lens_zone, growing linearly along
 the surface to ``surface_size`` at R_eye, and growing inward by the factor ``growth`` per
@@ -204,12 +206,13 @@ class _Surface:
             t = np.clip(t, self._angle(p.r1), self._angle(p.r0))
             out[:, 0] = self.R_s * np.cos(t)
             out[:, 1] = self.z_s + self.R_s * np.sin(t)
-            ends = np.isclose(t, self._angle(p.r1), rtol=0, atol=1e-15)
-            out[ends] = (p.r1, self.h(p.r1))  # keep the end (a geometry point) exact
         else:
             r = np.clip(xy[:, 0], p.r0, p.r1)
             out[:, 0] = r
             out[:, 1] = self.h(r)
+        for r_end in (p.r0, p.r1):   # gmsh puts the piece ends (geometry points) exactly
+            end = np.array([r_end, float(self.h(r_end))])
+            out[np.all(xy == end, axis=1)] = end
         return out
 
 
@@ -237,14 +240,17 @@ class _Sizes:
 def _check_sizes(eye, size, surface_size, interior_size, lens_zone, growth, breakpoints) -> _Sizes:
     size = DEFAULT_SIZE if size is None else size
     check_range("mesh.size", size, 1e-5, 0.2)
+    if interior_size is not None:
+        check_range("mesh.interior_size", interior_size, size, 1.0, lo_name="mesh.size")
     if surface_size is None:
-        surface_size = max(min(SURFACE_RATIO * size, SURFACE_CAP), size)
+        surface_size = max(min(SURFACE_RATIO * size, SURFACE_CAP, interior_size or math.inf), size)
+    check_range("mesh.surface_size", surface_size, size, 0.5, lo_name="mesh.size")
     if interior_size is None:
         interior_size = max(min(INTERIOR_RATIO * size, INTERIOR_CAP), surface_size)
-    check_range("mesh.surface_size", surface_size, size, 0.5, lo_name="mesh.size")
     check_range("mesh.interior_size", interior_size, surface_size, 1.0, lo_name="mesh.surface_size")
     check_range("mesh.growth", growth, 1.02, 2.0)
-    check_range("mesh.lens_zone", lens_zone, 0.0, eye.R_eye, lo_open=True, hi_name="eye.R_eye")
+    # A lens zone reaching past the rim refines all of Gamma_out.
+    lens_zone = min(check_range("mesh.lens_zone", lens_zone, 0.0, 20.0, lo_open=True), eye.R_eye)
     for b in breakpoints:
         check_range("mesh.breakpoints", b, 0.0, eye.R_eye, lo_open=True, hi_open=True,
                     hi_name="eye.R_eye")
@@ -290,11 +296,12 @@ def mesh_eye(eye: EyeShape, size: float | None = DEFAULT_SIZE, *, surface_size: 
         Element size on Gamma_out for r <= lens_zone [cm]; the resolution parameter
         (None: 0.004, about 1,750 vertices for the average eye).
     surface_size : float, optional
-        Element size on Gamma_out at r = R_eye [cm] (default 7.5 * size, at most 0.1).
+        Element size on Gamma_out at r = R_eye [cm] (default 7.5 * size, at most 0.1 and
+        at most interior_size).
     interior_size : float, optional
         Largest element size, reached deep inside [cm] (default 25 * size, at most 0.25).
     lens_zone : float
-        Radius up to which Gamma_out is meshed at ``size`` [cm].
+        Radius up to which Gamma_out is meshed at ``size`` [cm]; values >= R_eye refine all of it.
     growth : float
         Ratio of the sizes of successive element layers going inward from Gamma_out.
     breakpoints : sequence of float
@@ -308,7 +315,15 @@ def mesh_eye(eye: EyeShape, size: float | None = DEFAULT_SIZE, *, surface_size: 
     Raises
     ------
     ParameterError
-        For sizes out of range, or a mesh that would exceed ~2e6 vertices.
+        For sizes out of range, a mesh that would exceed ~2e6 vertices, or elements too
+        coarse for the curvature of Gamma_out (a curved triangle would be inverted).
+
+    Notes
+    -----
+    gmsh keeps global state: calls are serialized by a lock, and if the caller has already
+    initialized gmsh, its session is reused (a temporary model, removed afterwards) and this
+    function's options stay set. The same input gives the same mesh (single-threaded gmsh,
+    fixed options) for a given gmsh version.
     """
     if not isinstance(eye, EyeShape):
         raise ParameterError(f"eye: expected an EyeShape, got {type(eye).__name__}")
@@ -321,9 +336,7 @@ def mesh_eye(eye: EyeShape, size: float | None = DEFAULT_SIZE, *, surface_size: 
     pieces = _pieces(eye, s.lens_zone, tuple(breakpoints))
     with _GMSH_LOCK:
         raw = _run_gmsh(eye, pieces, s)
-    mesh = _assemble(eye, pieces, raw)
-    object.__setattr__(mesh, "meta", _meta(eye, s, pieces))
-    return mesh
+    return _assemble(eye, pieces, raw, _meta(eye, s, pieces))
 
 
 def _meta(eye, s: _Sizes, pieces) -> dict:
@@ -464,7 +477,7 @@ def _extract(gmsh, curves) -> dict:
 
 
 # -- from gmsh tags to a compact, checked Mesh -----------------------------------------------------
-def _assemble(eye: EyeShape, pieces, raw) -> Mesh:
+def _assemble(eye: EyeShape, pieces, raw, meta: dict) -> Mesh:
     tag_xy = np.zeros((raw["tags"].max() + 1, 2))
     tag_xy[raw["tags"]] = raw["xy"]
     tri = raw["tri"]
@@ -485,7 +498,7 @@ def _assemble(eye: EyeShape, pieces, raw) -> Mesh:
         edges.append(e)
     edges = _order_surface(points, np.concatenate(edges))
     tri = _orient(points, tri)
-    _check_valid(points, tri)
+    _check_valid(points, tri, meta["size"])
     axis = np.unique(new[raw["axis"]])
     bottom = np.unique(new[raw["bottom"]])
     points[axis, 0] = 0.0               # exactly on the axis (gmsh may leave 1e-17 offsets)
@@ -493,7 +506,7 @@ def _assemble(eye: EyeShape, pieces, raw) -> Mesh:
     axis = axis[np.argsort(points[axis, 1])]
     bottom = bottom[np.argsort(points[bottom, 0])]
     return Mesh(points=points, triangles=tri, surface_edges=edges, axis_nodes=axis,
-                bottom_nodes=bottom, n_vertices=int(corners.size))
+                bottom_nodes=bottom, n_vertices=int(corners.size), meta=meta)
 
 
 def _order_surface(points, e):
@@ -520,9 +533,13 @@ _CHECK_POINTS = np.array([
     [0.0, 0.0], [1.0, 0.0], [0.0, 1.0]])
 
 
-def _check_valid(points, tri):
+def _check_valid(points, tri, size):
+    """Curved elements invert where Gamma_out bends sharply on the scale of an element."""
     det = p2_jacobian(points, tri, _CHECK_POINTS)
     bad = np.flatnonzero(np.min(det, axis=1) <= 0)
     if bad.size:
-        raise RuntimeError(f"mesh: {bad.size} curved triangles have a non-positive Jacobian "
-                           f"(first at {points[tri[bad[0], 0]]})")
+        r, z = points[tri[bad[0], 0]]
+        raise ParameterError(
+            f"mesh.size = {size}: {bad.size} curved triangles would be inverted (first near r = {r:.4g}, "
+            f"z = {z:.4g} cm), the ocular surface bends too sharply for this element size; "
+            "decrease mesh.size (or mesh.surface_size)")
