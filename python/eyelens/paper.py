@@ -87,6 +87,8 @@ def _solve(s: Scene):
 def strip_average(result, depth=0.02):
     """(r, S_eff averaged over the outermost ``depth`` cm of the strip) (paper Fig 7C; NOTES S7)."""
     st = result.strip
+    if math.isclose(depth, 0.02):
+        return np.asarray(st["r"]), np.asarray(st["S_eff_avg"])  # composite Gauss in the eye module
     d = np.asarray(st["d"])
     m = d <= depth + 1e-12
     return np.asarray(st["r"]), np.trapezoid(st["S_eff"][:, m], d[m], axis=1) / depth

@@ -90,7 +90,7 @@ def _eye_model(eye_shape, size, interior_size, lens_zone, nu, modulus_key):
         E_cornea, ratio, E_cent = modulus_key
         E = HeterogeneousModulus(eye_shape, E_cornea=E_cornea, E_sclera_ratio=ratio, E_cent=E_cent)
     model = Eye(mesh, nu=nu, E=E)
-    model.factorize()
+    model.solve(np.zeros(2 * model.n_nodes))  # factorize now, so the timing is attributed here
     return model
 
 
@@ -141,19 +141,20 @@ def solve(scene=None, *, progress=None) -> Result:
     cached = _eye_model.cache_info().currsize
     model = _eye_model(*mesh_key, scene["eye.nu"], _modulus_key(scene))
     if _eye_model.cache_info().currsize > cached:  # built now, not reused
-        st.t["assembly"] += model.core.assembly_seconds()
-        st.t["factorization"] += model.core.factorization_seconds()
+        st.t["assembly"] += model.timings["assembly"]
+        st.t["factorization"] += model.timings["analysis"] + model.timings["factorization"]
     if not scene.heterogeneous:
-        model.core.set_modulus(scene["eye.E"])
+        model.set_modulus(scene["eye.E"])
 
-    sol = _call(_core.solve_coupled, model.core, *args, lens_options(scene), coupling_options(scene), progress)
+    sol = _call(_core.solve_coupled, model.solver, *args, lens_options(scene), coupling_options(scene), progress)
     st.t["lens"] += sol.lens_seconds
     st.t["eye_solve"] += sol.eye_seconds
     st.t["spline"] += sol.spline_seconds
 
     lens = lens_dict(sol.lens)
     u = np.asarray(sol.u)
-    surface = model.surface_profile(u, eye_shape)
+    prof = model.surface_profile(u, eye_shape)
+    surface = {"r": prof["r"], "u_r": prof["u_r"], "u_z": prof["u_z"], "u_n": prof["u_n"], "u_abs": prof["norm"]}
     fields = {"points": mesh.points, "triangles": mesh.triangles, "u": u,
               "u_n": post.interior_normal_displacement(mesh.points, u, eye_shape)}
     strip = {}
@@ -163,15 +164,26 @@ def solve(scene=None, *, progress=None) -> Result:
         fields.update(S=S, S_eff=S_eff)
         if scene["output.strip"]:
             with st("strip"):
-                strip = model.strip(u, eye_shape)
+                strip = _strip(model, u, eye_shape, S)
     summary = {"converged": sol.converged, "iterations": sol.iterations, "stop_reason": sol.stop_reason,
                **post.summary_numbers(lens, surface, fields),
-               "n_vertices": int(mesh.n_vertices), "n_dofs": int(model.core.n_dofs())}
+               "n_vertices": int(mesh.n_vertices), "n_dofs": int(model.n_dofs),
+               "max_edge_length": float(mesh.max_edge_length)}
     history = {"du": np.asarray(sol.du), "dp": np.asarray(sol.dp), "omega": np.asarray(sol.omega)}
     if not scene["output.fields"]:
         fields = {}
     return _finish(scene, st, summary, lens=lens, surface=surface, fields=fields, strip=strip,
                    history=history)
+
+
+STRIP_R = np.linspace(0.0, 1.0, 401)      # foot points of the strip [cm] (covers the lens zone)
+STRIP_D = np.linspace(0.0, 0.05, 26)      # depths, 0.002 cm apart: 0.02 cm is a grid depth
+
+
+def _strip(model, u, eye_shape, S) -> dict:
+    st = model.strip(u, eye_shape, STRIP_D, STRIP_R[STRIP_R <= eye_shape.R_eye], S=S)
+    return {"r": st["r"], "d": st["depths"], "S_tn": st["S_tn"], "S_tt": st["S_tt"], "S_eff": st["S_eff"],
+            "S_eff_avg": st["S_eff_avg"]}
 
 
 def _call(fn, *args):
