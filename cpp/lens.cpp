@@ -3,9 +3,11 @@
 //
 // Steps (paper Sec. "Mechanics of the contact lens", NOTES.md 4-5):
 //   1. start the singular IVP at r0 from the cubic series of NOTES.md 4.3;
-//   2. integrate with CVODE; guards stop a shot where H is undefined (R_lens >= R_eye) or the
-//      lens folds (R_lens' = 0), each with a sign for the shooting;
-//   3. Brent on F(Sigma) = T(R_lens_ref; Sigma) inside an expanding bracket;
+//   2. integrate with CVODE (Adams, fixed-point corrector by default); root functions stop a shot
+//      where the lens leaves the usable surface (R_lens reaches R_eye, or |H'| reaches
+//      max_surface_slope) or folds (R_lens' = 0), each with a sign for the shooting;
+//   3. Brent on F(Sigma) = T(R_lens_ref; Sigma) inside an expanding bracket, stopped at the
+//      resolution that the integration noise in F allows;
 //   4. at the root, one more integration with CVODE's dense output at the caller's grid;
 //   5. p from Eq (p) expanded with the chain rule (NOTES.md 5.1), its closed-form limits at the
 //      apex and at the edge (5.2, 5.3), and the paper's finite-difference p for comparison.
@@ -159,8 +161,6 @@ public:
         check(CVodeSStolerances(mem_, opt.rtol, opt.atol), "CVodeSStolerances");
         check(CVodeSetUserData(mem_, &ode_), "CVodeSetUserData");
         check(CVodeRootInit(mem_, 2, cv_roots), "CVodeRootInit");
-        
-        
         if (opt.integrator == LensIntegrator::AdamsFixedPoint) {
             nls_ = SUNNonlinSol_FixedPoint(y_, 0, ctx_);
             check(CVodeSetNonlinearSolver(mem_, nls_), "CVodeSetNonlinearSolver");
@@ -305,7 +305,9 @@ void check_model(const Surface& H, const LensPosterior& g, double sigma) {
 double steep_point(const Surface& H, double slope_max) {
     const double R_eye = H.base->R_eye;
     auto steep = [&](double R) { return !(std::fabs(H.eval(R).d1) < slope_max); };
-    const int n = 4000;
+    // A scan at R_eye/256 (~0.005 cm) then bisection: the surfaces steepen smoothly towards the
+    // equator, and the scan costs ~5 us per solve (4000 points cost 40 us, half a shot).
+    const int n = 256;
     for (int i = 1; i <= n; ++i) {
         double hi = R_eye * i / n;
         if (!steep(hi)) continue;
