@@ -135,9 +135,9 @@ KEYS_BY_NAME = {k.name: k for k in KEYS}
 
 # Values that the accuracy presets give to keys left unset (measured in bench/speed_accuracy.py).
 PRESETS = {
-    "fast": {"mesh.size": 0.012, "solver.eps": 1e-5, "solver.rtol": 1e-7, "solver.atol": 1e-10, "solver.lens_grid_step": 0.002},
-    "balanced": {"mesh.size": 0.004, "solver.eps": 1e-6, "solver.rtol": 1e-10, "solver.atol": 1e-13, "solver.lens_grid_step": 0.001},
-    "accurate": {"mesh.size": 0.002, "solver.eps": 1e-9, "solver.rtol": 1e-12, "solver.atol": 1e-15, "solver.lens_grid_step": 0.0005},
+    "fast": {"mesh.size": 0.012, "solver.eps": 1e-5, "solver.rtol": 1e-7, "solver.atol": 1e-13, "solver.lens_grid_step": 0.002},
+    "balanced": {"mesh.size": 0.004, "solver.eps": 1e-6, "solver.rtol": 1e-10, "solver.atol": 1e-16, "solver.lens_grid_step": 0.001},
+    "accurate": {"mesh.size": 0.002, "solver.eps": 1e-9, "solver.rtol": 1e-12, "solver.atol": 1e-17, "solver.lens_grid_step": 0.0005},
 }
 
 
