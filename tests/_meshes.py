@@ -203,4 +203,10 @@ def eye_mesh(eye_shape, size=0.02):
         from eyelens.mesh import mesh_eye
     except ImportError:
         return _fallback_eye_mesh(eye_shape, size)
-    return mesh_eye(eye_shape, size=size)
+    import inspect
+
+    params = inspect.signature(mesh_eye).parameters
+    for name in ("size", "resolution", "h"):  # the mesher's keyword for the size on Gamma_out
+        if name in params:
+            return mesh_eye(eye_shape, **{name: size})
+    return mesh_eye(eye_shape, size)

@@ -134,7 +134,7 @@ def test_point_evaluation_inside_and_outside(shape, mesh):
     (dict(nu=0.5), "eye.nu"), (dict(nu=-0.1), "eye.nu"), (dict(nu="0.3"), "eye.nu"),
     (dict(E=0.0), "eye.E"), (dict(E=np.nan), "eye.E"), (dict(E=-1.0), "eye.E"),
     (dict(E=lambda r, z: -r), "eye.E"), (dict(E=lambda r, z: np.ones(3)), "eye.E"),
-    (dict(quadrature_degree=3), "quadrature_degree"),
+    (dict(quadrature_degree=3), "quadrature_degree"), (dict(quadrature_degree=6.0), "quadrature_degree"),
 ])
 def test_bad_parameters(mesh, kwargs, match):
     with pytest.raises(ParameterError, match=match):

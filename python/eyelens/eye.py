@@ -90,11 +90,12 @@ class Eye:
 
     def __init__(self, mesh, nu: float = 0.49, E: Modulus = 0.2, quadrature_degree: int = 6):
         nu = check_range("eye.nu", nu, 0.0, 0.5, hi_open=True)
-        if quadrature_degree not in (4, 5, 6, 8):
+        if isinstance(quadrature_degree, bool) or not isinstance(quadrature_degree, (int, np.integer)) \
+                or quadrature_degree not in (4, 5, 6, 8):
             raise ParameterError(f"eye.quadrature_degree = {quadrature_degree!r}: allowed values are (4, 5, 6, 8)")
         cm = core_mesh(mesh)
         try:
-            self._solver = _core.EyeSolver(cm, nu, quadrature_degree)
+            self._solver = _core.EyeSolver(cm, nu, int(quadrature_degree))
         except ValueError as e:  # the core's mesh checks (orientation, boundary edges, ...)
             raise ParameterError(str(e)) from e
         self.points = np.asarray(mesh.points, dtype=float)
