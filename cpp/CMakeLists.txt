@@ -7,6 +7,7 @@ add_library(eyelens_core STATIC
   point_locator.cpp
   stress.cpp
   coupling.cpp
+  anderson.cpp
 )
 target_include_directories(eyelens_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(eyelens_core PUBLIC

@@ -5,7 +5,9 @@
 #include <cmath>
 #include <limits>
 #include <sstream>
+#include <stdexcept>
 
+#include "anderson.hpp"
 #include "errors.hpp"
 
 namespace eyelens {
@@ -62,33 +64,113 @@ SurfaceMap surface_map(const EyeSolver& eye, const OcularSurface& h, const Eigen
     return m;
 }
 
+namespace {
+
+// "n = 2: 3.1e-01, n = 3: 8.0e-02, ..., n = 40: 2.2e-03 (min 1.0e-03 at n = 31)": what the
+// iteration did, for a stop reason that lets the user judge the failure.
+std::string history_text(const CouplingHistory& h) {
+    const size_t m = h.du.size();
+    if (m == 0) return "; no change measured (stopped at n = 1)";
+    std::ostringstream os;
+    os.precision(2);
+    os << std::scientific << "; relative change max(du, dp) by iteration:";
+    size_t i_min = 0;
+    for (size_t i = 0; i < m; ++i)
+        if (std::max(h.du[i], h.dp[i]) < std::max(h.du[i_min], h.dp[i_min])) i_min = i;
+    for (size_t i = 0; i < m; ++i) {
+        if (m > 9 && i == 3) { os << " ..."; i = m - 5; }
+        os << " n = " << i + 2 << ": " << std::max(h.du[i], h.dp[i]) << (i + 1 < m ? "," : "");
+    }
+    os << " (min " << std::max(h.du[i_min], h.dp[i_min]) << " at n = " << i_min + 2 << ")";
+    int halvings = 0;
+    for (int k : h.halvings) halvings += k;
+    if (halvings) os << "; " << halvings << " step halvings";
+    return os.str();
+}
+
+// delta fitted to the surface map; a mesh too coarse for the spline is an input problem.
+EvenSpline fit_delta(const SurfaceMap& map, const CouplingOptions& opt) {
+    try {
+        return EvenSpline::fit(map.R, map.delta, opt.knot_spacing, opt.spline_x_max);
+    } catch (const std::invalid_argument&) {
+        const int n_coef = static_cast<int>(std::ceil(opt.spline_x_max / opt.knot_spacing - 1e-9)) + 2;
+        std::ostringstream os;
+        os << "mesh: " << map.R.size() << " surface nodes under R_eye are too few for the " << n_coef
+           << " coefficients of the smoothing spline of H (knot spacing " << opt.knot_spacing << " cm on [0, "
+           << opt.spline_x_max << "] cm); use a finer mesh or a larger knot spacing";
+        throw SolverFailure("mesh", os.str());
+    }
+}
+
+}  // namespace
+
 CoupledSolution solve_coupled(EyeSolver& eye, const OcularSurface& h, const LensPosterior& g,
                               const Thickness& tau, double E_lens, double sigma_lens,
                               const std::vector<double>& lens_grid, const LensOptions& lens_opt,
                               const CouplingOptions& opt, const CouplingProgress& progress) {
+    const std::string& method = opt.relaxation;
+    if (method != "none" && method != "fixed" && method != "aitken" && method != "anderson")
+        throw std::invalid_argument("CouplingOptions.relaxation: expected none, fixed, aitken or anderson");
+    if (!(opt.omega > 0 && opt.omega <= 2)) throw std::invalid_argument("CouplingOptions.omega: must lie in (0, 2]");
+    const bool safeguarded = method != "none";
     CoupledSolution out;
     const int n_nodes = static_cast<int>(eye.mesh().points.rows());
+    // The iterate u = u_base + step: u_base the last accepted iterate, step the (relaxed) step
+    // from it, so a safeguard can shorten the step without re-solving anything at u_base.
     Eigen::MatrixX2d u = Eigen::MatrixX2d::Zero(n_nodes, 2);
-    Eigen::MatrixX2d res_prev;
+    Eigen::MatrixX2d u_base = u, step = u, res_prev;
     SurfaceMap map = surface_map(eye, h, u);
+    fit_delta(map, opt);  // refuse a mesh too coarse for the spline before any work
     Surface H{&h, nullptr};
     std::vector<double> p_prev;
-    double omega = opt.relaxation == "none" ? 1.0 : opt.omega;
-    double change_min = std::numeric_limits<double>::infinity();
+    const double omega_max = method == "anderson" ? std::min(opt.omega, 1.0) : opt.omega;
+    double omega = omega_max;  // relaxation factor now (Aitken: dynamic; Anderson: its beta)
+    AndersonMixer anderson(opt.anderson_depth, omega);
+    double change_min = INFINITY;
+    int rejected = 0;  // halvings of the current step
+    int halvings = 0;  // all halvings so far
+    double trust = INFINITY;  // largest step of a safeguarded method [cm], set at n = 1
+    double mark = INFINITY;   // the change when the best change last halved, and at which n
+    int n_mark = 0;
+    auto stop = [&](const std::string& why) { out.stop_reason = why + history_text(out.history); };
+    // Halve the step from u_base; the surface map stays increasing (a convex combination of two
+    // increasing maps), so only the spline is refitted. Anderson keeps its history: its pairs
+    // are differences of the iterates actually evaluated, whatever chose them.
+    auto halve_step = [&]() {
+        step *= 0.5;
+        u = u_base + step;
+        out.u = u;
+        map = surface_map(eye, h, u);
+        out.delta = fit_delta(map, opt);
+        omega *= 0.5;
+        ++rejected;
+        ++halvings;
+    };
 
     for (int n = 1; n <= opt.max_iterations; ++n) {
         out.iterations = n;
-        // 1) lens on the smoothed H^{n-1}
+        // 1) lens on the smoothed H^{n-1}; where it has no solution, a safeguarded method
+        // halves the step that led there.
         auto t0 = Clock::now();
-        H.delta = out.delta.empty() ? nullptr : &out.delta;
-        try {
-            out.lens = solve_lens(H, g, tau, E_lens, sigma_lens, lens_grid, lens_opt);
-        } catch (const SolverFailure& e) {
-            if (n == 1) throw;  // no lens on the undeformed eye: an input problem, not coupling
-            out.stop_reason = std::string("lens: ") + e.what();
-            break;
+        const int halvings_before = halvings;
+        bool lens_ok = false;
+        while (!lens_ok) {
+            H.delta = out.delta.empty() ? nullptr : &out.delta;
+            try {
+                out.lens = solve_lens(H, g, tau, E_lens, sigma_lens, lens_grid, lens_opt);
+                lens_ok = true;
+            } catch (const SolverFailure& e) {
+                if (n == 1) throw;  // no lens on the undeformed eye: an input problem, not coupling
+                if (!safeguarded || rejected >= opt.max_step_halvings) {
+                    stop(std::string("lens: ") + e.what() +
+                         (rejected ? " (after " + std::to_string(rejected) + " step halvings)" : ""));
+                    break;
+                }
+                halve_step();
+            }
         }
         out.lens_seconds += seconds_since(t0);
+        if (!lens_ok) break;
 
         // 2) P_out(r) = p(R_lens) at the eye reference r whose deformed image is R_lens (NOTES 7)
         t0 = Clock::now();
@@ -100,22 +182,14 @@ CoupledSolution solve_coupled(EyeSolver& eye, const OcularSurface& h, const Lens
         // 3) eye solve
         const Eigen::MatrixX2d u_tilde = eye.solve(eye.pressure_load(out.load_r, out.load_P, out.r_cut));
         out.eye_seconds += seconds_since(t0);
-
-        // relaxation: u^n = u^{n-1} + omega (u~ - u^{n-1}); Aitken updates omega from residuals
         const Eigen::MatrixX2d res = u_tilde - u;
-        if (opt.relaxation == "aitken" && n >= 2) {
-            const Eigen::MatrixX2d dr = res - res_prev;
-            const double dd = dr.squaredNorm();
-            if (dd > 0) omega = std::clamp(-omega * (res_prev.cwiseProduct(dr)).sum() / dd, 1e-3, 2.0);
-        }
-        res_prev = res;
-        const Eigen::MatrixX2d u_new = u + omega * res;
-        out.history.omega.push_back(omega);
+        const double res_norm = max_node_norm(res);
 
-        // 5) convergence, measured from n = 2 (NOTES.md S3)
+        // 5) changes, measured from n = 2 (NOTES.md S3). du is the residual of the fixed point,
+        // not the relaxed step, so a small relaxation factor cannot pass for convergence.
         double du = NAN, dp = NAN;
         if (n >= 2) {
-            du = relative(max_node_norm(u_new - u), max_node_norm(u));
+            du = relative(res_norm, max_node_norm(u));
             std::vector<double> diff(L.p.size());
             for (size_t j = 0; j < diff.size(); ++j) diff[j] = L.p[j] - p_prev[j];
             dp = relative(max_abs(diff), max_abs(p_prev));
@@ -123,43 +197,122 @@ CoupledSolution solve_coupled(EyeSolver& eye, const OcularSurface& h, const Lens
             out.history.dp.push_back(dp);
         }
         if (progress) progress(n, du, dp);
-        if (!u_new.allFinite()) {
-            out.stop_reason = "diverged: non-finite displacement";
-            break;
-        }
-        u = u_new;
         p_prev = L.p;
-        out.u = u;
-
-        // 4) H^n = h + delta^n, smoothed (NOTES.md S1)
-        t0 = Clock::now();
-        try {
-            map = surface_map(eye, h, u);
-        } catch (const SolverFailure& e) {
-            out.stop_reason = e.what();
+        out.history.omega.push_back(0);  // the step's factor, set once it is known
+        out.history.halvings.push_back(halvings - halvings_before);
+        if (!std::isfinite(res_norm)) {
+            stop("diverged: non-finite displacement");
             break;
         }
-        out.delta = EvenSpline::fit(map.R, map.delta, opt.knot_spacing, opt.spline_x_max);
-        out.spline_seconds += seconds_since(t0);
 
         if (n >= 2) {
             const double change = std::max(du, dp);
             if (change < opt.eps) {
                 out.converged = true;
                 out.stop_reason = "converged";
-                break;
+                out.u = u_tilde;  // the last eye solution, consistent with this lens and load
+                return out;
             }
             change_min = std::min(change_min, change);
+            if (change < 0.5 * mark) {
+                mark = change;
+                n_mark = n;
+            }
+            if (n - n_mark >= opt.stall_iterations) {
+                std::ostringstream os;
+                os << "stalled: the relative change has not halved in " << opt.stall_iterations
+                   << " iterations and stays above eps = " << opt.eps
+                   << " (the lens solver's noise, set by solver.rtol and solver.atol, can limit it: tighten them"
+                      " or loosen solver.eps)";
+                stop(os.str());
+                break;
+            }
             if (n >= 3 && change > opt.divergence_factor * change_min) {
                 std::ostringstream os;
                 os << "diverged: relative change " << change << " grew above " << opt.divergence_factor
                    << " x its minimum " << change_min;
-                out.stop_reason = os.str();
+                stop(os.str());
                 break;
             }
         }
+
+        // The step is accepted: relaxation gives the next one, u^n = u^{n-1} + step.
+        u_base = u;
+        rejected = 0;
+        if (method == "none") {
+            step = res;
+        } else if (method == "fixed") {
+            omega = std::min(2 * omega, omega_max);  // recover from halvings
+            step = omega * res;
+        } else if (method == "aitken") {
+            if (res_prev.size()) {
+                const Eigen::MatrixX2d dr = res - res_prev;
+                const double dd = dr.squaredNorm();
+                if (dd > 0) omega = std::clamp(-omega * (res_prev.cwiseProduct(dr)).sum() / dd, 1e-3, 2.0);
+            }
+            step = omega * res;
+        } else {
+            omega = std::min(2 * omega, omega_max);
+            anderson.set_beta(omega);
+            const Eigen::VectorXd x = Eigen::Map<const Eigen::VectorXd>(u.data(), u.size());
+            const Eigen::VectorXd gx = Eigen::Map<const Eigen::VectorXd>(u_tilde.data(), u_tilde.size());
+            const Eigen::VectorXd next = anderson.update(x, gx);
+            step = Eigen::Map<const Eigen::MatrixX2d>(next.data(), n_nodes, 2) - u;
+        }
+        res_prev = res;
+        // Trust region: the lens-eye mismatch max|eta| of the rigid-eye lens bounds what the eye
+        // can be asked to do (an infinitely stiff lens imposes its shape: u ~ eta), so no step
+        // needs to be longer than a fraction of it. Soft lenses never reach it (u << eta); stiff
+        // ones answer the first, rigid-eye pressure with a displacement ~ E_lens tau that
+        // overshoots the solution many times.
+        if (n == 1 && safeguarded) {
+            double eta_max = 0;
+            for (size_t j = 0; j < L.eta_r.size(); ++j) eta_max = std::max(eta_max, std::hypot(L.eta_r[j], L.eta_z[j]));
+            trust = opt.trust_fraction * eta_max;
+        }
+        const double step_norm = max_node_norm(step);
+        if (step_norm > trust) {
+            step *= trust / step_norm;
+            if (method != "anderson") omega *= trust / step_norm;  // Aitken needs the factor used
+        }
+
+        // 4) H^n = h + delta^n, smoothed (NOTES.md S1); a safeguarded method halves a step whose
+        // deformed surface folds over (r -> r + u_r not increasing).
+        t0 = Clock::now();
+        std::string failure;
+        for (;;) {
+            failure.clear();
+            u = u_base + step;
+            if (!u.allFinite()) {
+                failure = "diverged: non-finite displacement";
+            } else {
+                try {
+                    map = surface_map(eye, h, u);
+                } catch (const SolverFailure& e) {
+                    failure = e.what();
+                }
+            }
+            if (failure.empty() || !safeguarded || rejected >= opt.max_step_halvings) break;
+            step *= 0.5;
+            omega *= 0.5;
+            ++rejected;
+            ++halvings;
+        }
+        out.u = u;
+        out.history.halvings.back() = halvings - halvings_before;
+        out.history.omega.back() = res_norm > 0 ? max_node_norm(step) / res_norm : 1.0;
+        if (!failure.empty()) {
+            stop(failure + (rejected ? " (after " + std::to_string(rejected) + " step halvings)" : ""));
+            break;
+        }
+        out.delta = fit_delta(map, opt);
+        out.spline_seconds += seconds_since(t0);
     }
-    if (out.stop_reason.empty()) out.stop_reason = "max_iterations";
+    if (out.stop_reason.empty()) {
+        std::ostringstream os;
+        os << "max_iterations: no convergence to eps = " << opt.eps << " in " << opt.max_iterations << " iterations";
+        stop(os.str());
+    }
     if (out.u.rows() == 0) out.u = u;
     return out;
 }

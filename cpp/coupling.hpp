@@ -15,16 +15,31 @@ namespace eyelens {
 struct CouplingOptions {
     double eps = 1e-6;            // paper: 1e-6
     int max_iterations = 100;     // paper: n = 1..100 (NOTES.md S2)
-    // "none": plain fixed point; "fixed": u <- omega u~ + (1-omega) u; "aitken": dynamic omega.
+    // "none": plain fixed point (the paper's); "fixed": u <- u + omega (u~ - u); "aitken": dynamic
+    // omega; "anderson": Anderson acceleration of the map u -> u~ (anderson.hpp).
     std::string relaxation = "none";
-    double omega = 1.0;           // fixed relaxation factor, or Aitken's first one
+    double omega = 1.0;           // fixed factor, Aitken's first one, or Anderson's mixing beta
     double knot_spacing = 0.04;   // LSQ spline of delta = H - h (NOTES.md S1, K6) [cm]
     double spline_x_max = 0.95;   // fitted range of delta in R [cm]
     double divergence_factor = 1e3;  // stop when the change grows this much above its minimum
+    int anderson_depth = 20;      // residual differences Anderson keeps (memory: 2 x depth x 2N)
+    // Safeguards of the relaxed methods (not "none", which stays the paper's iteration):
+    // a step whose surface map r -> r + u_r is not increasing, or on whose surface the lens
+    // finds no solution, is halved, up to max_step_halvings times per iteration; and no step is
+    // longer (max over nodes) than trust_fraction x max|eta| of the first, rigid-eye lens solve.
+    int max_step_halvings = 12;
+    double trust_fraction = 0.25;
+    // Stop ("stalled") when the relative change has not halved for this many iterations.
+    int stall_iterations = 25;
 };
 
 struct CouplingHistory {
-    std::vector<double> du, dp, omega;  // relative changes per iteration (from n = 2), relaxation used
+    // Per iteration from n = 2: relative changes du = |u~^n - u^{n-1}| / |u^{n-1}| (the residual
+    // of the fixed point, which is the change of u for the plain iteration) and dp. Per iteration
+    // from n = 1: the factor |step|_inf / |u~ - u|_inf of the step taken (0 if none was: the
+    // run stopped there) and the step halvings of the safeguards.
+    std::vector<double> du, dp, omega;
+    std::vector<int> halvings;
 };
 
 struct CoupledSolution {
@@ -34,7 +49,9 @@ struct CoupledSolution {
     double r_cut = 0;             // eye reference radius of the deformed lens edge
     std::vector<double> load_r, load_P;  // the last P_out samples (r reference, MPa)
     bool converged = false;
-    std::string stop_reason;      // "converged", "max_iterations", "diverged: ...", "lens: ..."
+    // "converged", or why not: "max_iterations: ...", "diverged: ...", "lens: ...", each non-converged
+    // reason followed by the history of the relative change max(du, dp).
+    std::string stop_reason;
     int iterations = 0;
     CouplingHistory history;
     double lens_seconds = 0, eye_seconds = 0, spline_seconds = 0;

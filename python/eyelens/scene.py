@@ -118,8 +118,8 @@ KEYS = [
     # -- solver ------------------------------------------------------------------------------
     Key("solver.eps", None, "-", "coupling tolerance on the relative changes of u and p (paper 1e-6; default from accuracy)", _opt_num(1e-14, 1e-1)),
     Key("solver.max_iterations", 100, "-", "maximum coupling iterations", _int(1, 10000)),
-    Key("solver.relaxation", "aitken", "-", "aitken (dynamic relaxation; converges for stiff lenses), fixed (omega) or none (the paper's plain fixed point)", _choice("none", "fixed", "aitken")),
-    Key("solver.omega", 1.0, "-", "relaxation factor (fixed) or Aitken's first factor", _num(1e-3, 2.0, lo_open=True)),
+    Key("solver.relaxation", "anderson", "-", "anderson (Anderson acceleration; converges for the stiffest lenses, docs/robustness.md), aitken (dynamic relaxation), fixed (omega) or none (the paper's plain fixed point, without step safeguards)", _choice("none", "fixed", "aitken", "anderson")),
+    Key("solver.omega", 1.0, "-", "relaxation factor (fixed), Aitken's first factor, or Anderson's mixing factor (capped at 1)", _num(1e-3, 2.0, lo_open=True)),
     Key("solver.knot_spacing", 0.04, "cm", "knot spacing of the smoothing spline of the deformed surface (NOTES S1)", _num(2e-3, 0.5)),
     Key("solver.rtol", None, "-", "relative tolerance of the lens ODE (default from accuracy)", _opt_num(1e-14, 1e-2, lo_open=True)),
     Key("solver.atol", None, "cm", "absolute tolerance of the lens ODE (default from accuracy)", _opt_num(1e-18, 1e-2, lo_open=True)),
