@@ -40,7 +40,7 @@ endif()
 if(EYELENS_TESTS)
   find_package(GTest REQUIRED)
 
-  foreach(t surface lens elasticity coupling)
+  foreach(t surface lens elasticity coupling anderson)
     add_executable(test_${t} tests/test_${t}.cpp)
     target_link_libraries(test_${t} PRIVATE eyelens_core GTest::gtest_main)
     add_test(NAME ${t} COMMAND test_${t})

@@ -43,11 +43,17 @@ Eigen::VectorXd AndersonMixer::update(const Eigen::VectorXd& x, const Eigen::Vec
     if (count_ == 0) return x + beta_ * f;
 
     const auto F = dF_.leftCols(count_);
+    // All differences zero (the same point evaluated again): nothing to learn from them.
+    if (!(F.cwiseAbs().maxCoeff() > 0)) return x + beta_ * f;
     Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(F);
     // Differences that are (nearly) linear combinations of others carry no new secant
     // information and would make gamma huge; the threshold drops them (basic solution).
     qr.setThreshold(1e-10);
     const Eigen::VectorXd gamma = qr.solve(f);
+    if (!gamma.allFinite()) {  // defensive: never hand a non-finite step to the caller
+        reset();
+        return x + beta_ * f;
+    }
     gamma_norm_ = gamma.lpNorm<1>();
     return x - dX_.leftCols(count_) * gamma + beta_ * (f - F * gamma);
 }

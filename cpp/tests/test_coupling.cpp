@@ -1,2 +1,165 @@
+// The staggered lens-eye iteration on a small eye: every relaxation reaches the same fixed
+// point, the safeguarded ones reach it for a lens 1000 x stiffer than the eye where the plain
+// iteration breaks down, and failures say why with their residual history.
+//
+// The eye is the paper's average ocular surface over 0 <= r <= 0.95 cm, cut off by a free
+// vertical side there and a bottom at z = -1 (a mapped structured P2 mesh: the real domain ends
+// in a wedge at R_eye that a mapped square cannot mesh). The lens sees the same surface, so the
+// coupling is the real one; only the eye's far field differs.
 #include <gtest/gtest.h>
-TEST(Placeholder, Builds) { SUCCEED(); }
+
+#include <cmath>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "coupling.hpp"
+#include "errors.hpp"
+
+using namespace eyelens;
+
+namespace {
+
+// The average eye in C2 mode (NOTES.md 1.1-1.3) from its primary parameters.
+OcularSurface average_eye() {
+    const double K_c = 0.775, e2 = 0.32, R_s = 1.2;
+    const double b_c = (1 - e2) * K_c, a_c = std::sqrt(K_c * b_c), k = b_c * b_c / (a_c * a_c);
+    const double z_s = -0.377 - std::sqrt(R_s * R_s - 0.75 * 0.75);
+    const double rc = 0.5, rs = 0.7, A = rc - rs, B = rs - rc;
+    const double q = b_c * b_c - k * rc * rc;
+    const double c0 = -b_c + std::sqrt(q), c1 = -k * rc / std::sqrt(q),
+                 c2 = -k / std::sqrt(q) - k * k * rc * rc / std::pow(q, 1.5);
+    const double sq = std::sqrt(R_s * R_s - rs * rs);
+    const double s0 = z_s + sq, s1 = -rs / sq, s2 = -R_s * R_s / (sq * sq * sq);
+    const double l1 = c0 / (A * A * A), l2 = (c1 - 3 * A * A * l1) / (A * A * A),
+                 l3 = (c2 - 6 * A * l1 - 6 * A * A * l2) / (2 * A * A * A);
+    const double l4 = s0 / (B * B * B), l5 = (s1 - 3 * B * B * l4) / (B * B * B),
+                 l6 = (s2 - 6 * B * l4 - 6 * B * B * l5) / (2 * B * B * B);
+    return OcularSurface{a_c, b_c, rc, rs, {l1, l2, l3, l4, l5, l6}, z_s, R_s, 1.2};
+}
+
+// P2 mesh of {0 <= r <= r_max, z_b <= z <= h(r)}: (s, t) in [0,1]^2 -> (r_max s, z_b + t (h - z_b)).
+// Every node goes through the map, so the top edges follow h exactly at their three nodes.
+P2Mesh eye_mesh(const OcularSurface& h, int ns, int nt, double r_max = 0.95, double z_b = -1.0) {
+    const int mi = 2 * ns + 1, mj = 2 * nt + 1;
+    auto id = [&](int i, int j) { return j * mi + i; };
+    P2Mesh mesh;
+    mesh.points.resize(mi * mj, 2);
+    for (int j = 0; j < mj; ++j)
+        for (int i = 0; i < mi; ++i) {
+            const double r = r_max * i / (mi - 1.0), t = j / (mj - 1.0);
+            mesh.points.row(id(i, j)) << r, z_b + t * (h.h(r) - z_b);
+        }
+    for (int j = 0; j < nt; ++j)
+        for (int i = 0; i < ns; ++i) {
+            const int I = 2 * i, J = 2 * j;
+            mesh.triangles.push_back({id(I, J), id(I + 2, J), id(I + 2, J + 2), id(I + 1, J), id(I + 2, J + 1),
+                                      id(I + 1, J + 1)});
+            mesh.triangles.push_back({id(I, J), id(I + 2, J + 2), id(I, J + 2), id(I + 1, J + 1), id(I + 1, J + 2),
+                                      id(I, J + 1)});
+        }
+    for (int i = 0; i < ns; ++i) mesh.surface_edges.push_back({id(2 * i, mj - 1), id(2 * i + 2, mj - 1), id(2 * i + 1, mj - 1)});
+    for (int j = 0; j < mj; ++j) mesh.axis_nodes.push_back(id(0, j));
+    for (int i = 0; i < mi; ++i) mesh.bottom_nodes.push_back(id(i, 0));
+    return mesh;
+}
+
+std::vector<double> grid(double R_lens, int n) {
+    std::vector<double> s(n + 1);
+    for (int i = 0; i <= n; ++i) s[i] = R_lens * i / n;
+    return s;
+}
+
+double max_norm(const Eigen::MatrixX2d& u) { return u.rowwise().norm().maxCoeff(); }
+
+struct Coupling : ::testing::Test {
+    OcularSurface h = average_eye();
+    EyeSolver eye{eye_mesh(h, 48, 8), 0.49, 6};
+    LensPosterior g{0.87, 0.809483, 0.7};  // the average lens (NOTES.md 2: b from K, z_lens, R_lens)
+    Thickness tau = Thickness::constant(0.01);  // 100 um
+    std::vector<double> s = grid(0.7, 350);
+    LensOptions lens_opt;
+
+    Coupling() { eye.set_modulus(0.2); }
+
+    CoupledSolution run(const std::string& relaxation, double E_lens, double eps = 1e-8, int max_it = 100) {
+        CouplingOptions opt;
+        opt.relaxation = relaxation;
+        opt.eps = eps;
+        opt.max_iterations = max_it;
+        return solve_coupled(eye, h, g, tau, E_lens, 0.49, s, lens_opt, opt);
+    }
+};
+
+}  // namespace
+
+TEST_F(Coupling, EveryRelaxationReachesTheSameFixedPoint) {
+    const CoupledSolution ref = run("none", 0.1);
+    ASSERT_TRUE(ref.converged) << ref.stop_reason;
+    EXPECT_LE(ref.iterations, 10);  // the paper: 4-10 iterations at E = 1/2 (eps 1e-6; here 1e-8)
+    for (const char* m : {"fixed", "aitken", "anderson"}) {
+        const CoupledSolution sol = run(m, 0.1);
+        ASSERT_TRUE(sol.converged) << m << ": " << sol.stop_reason;
+        // Both stop with a residual below 1e-8 |u|; the contraction factor at E = 1/2 is ~0.1
+        // (the plain iteration gains a digit per step), so they agree to ~1e-8: 1e-6 is safe.
+        EXPECT_LT(max_norm(sol.u - ref.u), 1e-6 * max_norm(ref.u)) << m;
+        EXPECT_NEAR(sol.lens.Sigma, ref.lens.Sigma, 1e-9) << m;
+    }
+}
+
+TEST_F(Coupling, StiffLensConvergesWithAndersonAndFailsClearlyWithout) {
+    const CoupledSolution plain = run("none", 200.0, 1e-6);  // E = 1000
+    EXPECT_FALSE(plain.converged);
+    EXPECT_NE(plain.stop_reason.find("relative change max(du, dp) by iteration"), std::string::npos)
+        << plain.stop_reason;
+    const CoupledSolution acc = run("anderson", 200.0, 1e-6);
+    ASSERT_TRUE(acc.converged) << acc.stop_reason;
+    EXPECT_LE(acc.iterations, 60);
+    EXPECT_TRUE(acc.u.allFinite());
+    // A fixed point: the spline of the returned u (the eye's answer to the last lens) is the
+    // surface that lens was solved on, up to the stopping tolerance (1e-6 relative change of u;
+    // the spline fit is linear in delta and delta is ~u here, so 1e-4 leaves a margin of 100
+    // for the fit's conditioning).
+    const SurfaceMap m = surface_map(eye, h, acc.u);
+    const EvenSpline d = EvenSpline::fit(m.R, m.delta, 0.04, 0.95);
+    const auto &c1 = d.coefficients(), &c0 = acc.delta.coefficients();
+    ASSERT_EQ(c1.size(), c0.size());
+    double diff = 0, size = 0;
+    for (size_t j = 0; j < c0.size(); ++j) {
+        diff = std::max(diff, std::fabs(c1[j] - c0[j]));
+        size = std::max(size, std::fabs(c0[j]));
+    }
+    EXPECT_LT(diff, 1e-4 * size);
+    // The history has one entry per iteration (from n = 2 for the changes).
+    EXPECT_EQ(acc.history.du.size(), static_cast<size_t>(acc.iterations - 1));
+    EXPECT_EQ(acc.history.omega.size(), static_cast<size_t>(acc.iterations));
+}
+
+TEST_F(Coupling, IterationLimitReportsTheResidualHistory) {
+    const CoupledSolution sol = run("anderson", 200.0, 1e-6, 4);
+    EXPECT_FALSE(sol.converged);
+    EXPECT_EQ(sol.stop_reason.rfind("max_iterations", 0), 0u) << sol.stop_reason;
+    for (const char* part : {"n = 2:", "n = 3:", "n = 4:", "(min "})
+        EXPECT_NE(sol.stop_reason.find(part), std::string::npos) << part << " in " << sol.stop_reason;
+}
+
+TEST_F(Coupling, MeshTooCoarseForTheSplineIsAMeshFailure) {
+    EyeSolver coarse(eye_mesh(h, 6, 2), 0.49, 6);  // 13 surface nodes, 26 spline coefficients
+    coarse.set_modulus(0.2);
+    try {
+        solve_coupled(coarse, h, g, tau, 0.1, 0.49, s, lens_opt, CouplingOptions{});
+        FAIL() << "expected SolverFailure";
+    } catch (const SolverFailure& e) {
+        EXPECT_EQ(e.kind, "mesh");
+        EXPECT_EQ(std::string(e.what()).rfind("mesh: 13 surface nodes", 0), 0u) << e.what();
+    }
+}
+
+TEST_F(Coupling, BadOptionsThrow) {
+    CouplingOptions opt;
+    opt.relaxation = "newton";
+    EXPECT_THROW(solve_coupled(eye, h, g, tau, 0.1, 0.49, s, lens_opt, opt), std::invalid_argument);
+    opt.relaxation = "fixed";
+    opt.omega = 0;
+    EXPECT_THROW(solve_coupled(eye, h, g, tau, 0.1, 0.49, s, lens_opt, opt), std::invalid_argument);
+}

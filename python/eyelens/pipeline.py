@@ -146,7 +146,13 @@ def solve(scene=None, *, progress=None) -> Result:
     if not scene.heterogeneous:
         model.set_modulus(scene["eye.E"])
 
-    sol = _call(_core.solve_coupled, model.solver, *args, lens_options(scene), coupling_options(scene), progress)
+    try:
+        sol = _core.solve_coupled(model.solver, *args, lens_options(scene), coupling_options(scene), progress)
+    except _core.SolverFailure as e:
+        if str(e).startswith("mesh:"):  # too few surface nodes for the spline of H: an input problem
+            raise ParameterError(f"mesh.size = {scene['mesh.size']} with solver.knot_spacing = "
+                                 f"{scene['solver.knot_spacing']}: {e}") from None
+        raise SolverError(str(e)) from None
     st.t["lens"] += sol.lens_seconds
     st.t["eye_solve"] += sol.eye_seconds
     st.t["spline"] += sol.spline_seconds
