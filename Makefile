@@ -12,7 +12,8 @@ export MPLBACKEND := Agg
 demo: install
 	$(VENV)/bin/eyelens run --out out/baseline
 
-test: install ctest pytest
+# sanitize: the C++ tests again under AddressSanitizer (with leak checks) and UBSan.
+test: install ctest sanitize pytest
 
 deps:
 	./scripts/install-deps.sh
@@ -39,10 +40,12 @@ ctest: deps
 pytest: install
 	cd tests && ../$(PY) -m pytest -q
 
+# Debug build of the core and the gtests only (no Python module); any report fails the run.
 sanitize: deps
 	cmake -S . -B build/asan -DCMAKE_BUILD_TYPE=Debug -DEYELENS_TESTS=ON -DEYELENS_SANITIZE=ON >/dev/null
 	cmake --build build/asan
-	cd build/asan && ASAN_OPTIONS=detect_leaks=1 ctest --output-on-failure
+	cd build/asan && ASAN_OPTIONS=detect_leaks=1:halt_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+	  ctest --output-on-failure
 
 # Developer loop: build the module in place so `PYTHONPATH=python` picks it up.
 dev: venv

@@ -93,13 +93,36 @@ EvenSpline fit_delta(const SurfaceMap& map, const CouplingOptions& opt) {
     try {
         return EvenSpline::fit(map.R, map.delta, opt.knot_spacing, opt.spline_x_max);
     } catch (const std::invalid_argument&) {
-        const int n_coef = static_cast<int>(std::ceil(opt.spline_x_max / opt.knot_spacing - 1e-9)) + 2;
+        const int n_int = static_cast<int>(std::ceil(opt.spline_x_max / opt.knot_spacing - 1e-9));
+        const double x_end = n_int * opt.knot_spacing;
+        const long n_in = std::count_if(map.R.begin(), map.R.end(), [&](double x) { return x >= 0 && x <= x_end; });
         std::ostringstream os;
-        os << "mesh: " << map.R.size() << " surface nodes under R_eye are too few for the " << n_coef
-           << " coefficients of the smoothing spline of H (knot spacing " << opt.knot_spacing << " cm on [0, "
-           << opt.spline_x_max << "] cm); use a finer mesh or a larger knot spacing";
+        os << "mesh: " << n_in << " surface nodes on [0, " << x_end << "] cm are too few for the " << n_int + 2
+           << " coefficients of the smoothing spline of H (knot spacing " << opt.knot_spacing
+           << " cm); use a finer mesh or a larger knot spacing";
         throw SolverFailure("mesh", os.str());
     }
+}
+
+// Before the first iteration: every knot interval of the spline must hold a surface node,
+// otherwise its coefficients are set by the neighbouring data alone and the smoothed surface
+// is free to oscillate there (observed: stiff lenses on a 0.1 cm mesh then break down).
+void check_spline_resolution(const SurfaceMap& map, const CouplingOptions& opt) {
+    fit_delta(map, opt);
+    const int n_int = static_cast<int>(std::ceil(opt.spline_x_max / opt.knot_spacing - 1e-9));
+    std::vector<int> count(n_int, 0);
+    for (double x : map.R) {
+        const int j = static_cast<int>(std::floor(x / opt.knot_spacing));
+        if (j >= 0 && j < n_int) ++count[j];
+    }
+    for (int j = 0; j < n_int; ++j)
+        if (count[j] == 0) {
+            std::ostringstream os;
+            os << "mesh: no surface node in the knot interval [" << j * opt.knot_spacing << ", "
+               << (j + 1) * opt.knot_spacing << "] cm of the smoothing spline of H (knot spacing "
+               << opt.knot_spacing << " cm); use a finer mesh or a larger knot spacing";
+            throw SolverFailure("mesh", os.str());
+        }
 }
 
 }  // namespace
@@ -120,7 +143,7 @@ CoupledSolution solve_coupled(EyeSolver& eye, const OcularSurface& h, const Lens
     Eigen::MatrixX2d u = Eigen::MatrixX2d::Zero(n_nodes, 2);
     Eigen::MatrixX2d u_base = u, step = u, res_prev;
     SurfaceMap map = surface_map(eye, h, u);
-    fit_delta(map, opt);  // refuse a mesh too coarse for the spline before any work
+    check_spline_resolution(map, opt);  // refuse a mesh too coarse for the spline before any work
     Surface H{&h, nullptr};
     std::vector<double> p_prev;
     const double omega_max = method == "anderson" ? std::min(opt.omega, 1.0) : opt.omega;

@@ -151,7 +151,7 @@ TEST_F(Coupling, MeshTooCoarseForTheSplineIsAMeshFailure) {
         FAIL() << "expected SolverFailure";
     } catch (const SolverFailure& e) {
         EXPECT_EQ(e.kind, "mesh");
-        EXPECT_EQ(std::string(e.what()).rfind("mesh: 13 surface nodes", 0), 0u) << e.what();
+        EXPECT_EQ(std::string(e.what()).rfind("mesh: 13 surface nodes on [0, 0.96] cm", 0), 0u) << e.what();
     }
 }
 

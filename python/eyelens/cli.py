@@ -85,6 +85,8 @@ def cmd_run(a):
         written += [p.name for p in write_run_figures(result, folder)]
     print(headline_table(result.summary))
     print(f"wrote {folder}/: {', '.join(sorted(set(written)))}")
+    for w in result.summary.get("warnings", []):
+        print(f"eyelens: warning: {w}", file=sys.stderr)
     if not result.converged:
         print(f"eyelens: coupling did not converge: {result.summary['stop_reason']}", file=sys.stderr)
         return EXIT_NOT_CONVERGED

@@ -132,7 +132,7 @@ def solve(scene=None, *, progress=None) -> Result:
             L = _call(_core.solve_lens, eye_shape.core, None, *args[1:], lens_options(scene))
         lens = lens_dict(L)
         summary = {"converged": True, "iterations": 0, "stop_reason": "rigid eye: lens only",
-                   **post.summary_numbers(lens, {}, {}), "n_vertices": 0, "n_dofs": 0}
+                   **post.summary_numbers(lens, {}, {}), "n_vertices": 0, "n_dofs": 0, "warnings": []}
         return _finish(scene, st, summary, lens=lens)
 
     mesh_key = (eye_shape, scene["mesh.size"], scene["mesh.interior_size"], scene["mesh.lens_zone"])
@@ -174,7 +174,9 @@ def solve(scene=None, *, progress=None) -> Result:
     summary = {"converged": sol.converged, "iterations": sol.iterations, "stop_reason": sol.stop_reason,
                **post.summary_numbers(lens, surface, fields),
                "n_vertices": int(mesh.n_vertices), "n_dofs": int(model.n_dofs),
-               "max_edge_length": float(mesh.max_edge_length)}
+               "max_edge_length": float(mesh.max_edge_length),
+               "eye_strain_max": post.eye_strain_max(model.solver.strains_at_quadrature(u))}
+    summary["warnings"] = post.warnings_for(summary)
     history = {"du": np.asarray(sol.du), "dp": np.asarray(sol.dp), "omega": np.asarray(sol.omega)}
     if not scene["output.fields"]:
         fields = {}

@@ -27,6 +27,34 @@ def interior_normal_displacement(points, u, eye_shape, n_surface: int = 4000):
     return u[:, 0] * n_r + u[:, 1] * n_z
 
 
+#: Largest eye strain for which the linear (small-strain) eye is trusted; above it the result
+#: carries a warning. Linear elasticity's error is of the order of the strain: 2 % is reached
+#: at E = E_lens/E_eye ~ 120 with tau = 100 um (docs/robustness.md).
+STRAIN_LIMIT = 0.02
+
+
+def eye_strain_max(strains) -> float:
+    """Largest principal strain magnitude over the quadrature points.
+
+    ``strains``: (nq, 4) rows (eps_rr, eps_zz, eps_tt, gamma_rz) (EyeSolver.strains_at_quadrature).
+    """
+    e = np.asarray(strains)
+    if e.size == 0:
+        return 0.0
+    mean, half = 0.5 * (e[:, 0] + e[:, 1]), np.hypot(0.5 * (e[:, 0] - e[:, 1]), 0.5 * e[:, 3])
+    return float(np.max(np.maximum.reduce([np.abs(mean + half), np.abs(mean - half), np.abs(e[:, 2])])))
+
+
+def warnings_for(summary: dict) -> list[str]:
+    """Converged answers that the model itself does not support (docs/robustness.md)."""
+    out = []
+    eps = summary.get("eye_strain_max", 0.0)
+    if eps > STRAIN_LIMIT:
+        out.append(f"eye strains reach {100 * eps:.3g} % (> {100 * STRAIN_LIMIT:g} %): the linear, small-strain eye "
+                   "model is outside its validity, displacements and stresses carry errors of that order")
+    return out
+
+
 def _masked_max(values, mask):
     v = np.asarray(values)[mask]
     return float(v.max()) if v.size else float("nan")
