@@ -11,7 +11,7 @@ stable, so it does not lock for any lambda. The same assembly with p eliminated 
 displacement form) is checked against the C++ solver first: if they agree, any difference
 between the mixed and the displacement answers is the formulation, not the code.
 
-For nu = 0.49, 0.499, 0.4999, E = 1/2 and 50 and two meshes, the lens-eye coupling is run to
+For nu = 0.49, 0.499, 0.4999 (and 0.49999, to show the trend), E = 1/2 and 50 and two meshes, the lens-eye coupling is run to
 convergence with each eye (the C++ lens, the staggered plain iteration in Python: both
 converge in <= 16 iterations at these E), and the headline numbers are compared: the u_n
 profile on Gamma_out, the max inward/outward u_n, p(0) and min p, max |S_ij| and max S_eff of
@@ -227,7 +227,7 @@ def main():
         checks.append(("sum w detJ r (numpy / C++) - 1", float(asm.wr.sum() / cpp.solver.quadrature_weights().sum() - 1)))
         surf = np.asarray(cpp.solver.surface_nodes(), dtype=np.int64)
         corners = np.unique(asm.tri[:, :3])
-        for nu in (0.49, 0.499, 0.4999):
+        for nu in (0.49, 0.499, 0.4999, 0.49999):  # the last beyond the issue's range, for the trend
             cpp = Eye(mesh, nu=nu, E=0.2)
             disp = PyEye(asm, nu, 0.2, "displacement")
             mixed = PyEye(asm, nu, 0.2, "mixed")
@@ -273,7 +273,10 @@ def report(rows, checks, wall):
         lines.append(f"| {r['size']} | {r['n_vertices']} | {r['nu']} | {r['E']} | {r['it']} | {r['un_profile']:.1e} | "
                      f"{r['un_in_c']:+.1e} | {r['un_out_l']:+.1e} | {r['p0']:+.1e} | {r['p_min']:+.1e} | "
                      f"{r['S_abs']:+.1e} | {r['S_eff']:+.1e} | {r['S_abs_mixed']:.3e} |")
-    lines += ["", f"Largest difference over all rows: {worst:.2e} ({100 * worst:.3g} %)."]
+    worst4 = max(max(abs(v) for k, v in r.items() if k in ("un_profile", "un_in_c", "un_out_l", "p0", "p_min",
+                                                              "S_abs", "S_eff")) for r in rows if r["nu"] <= 0.4999)
+    lines += ["", f"Largest difference for nu <= 0.4999: {worst4:.2e} ({100 * worst4:.3g} %); over all rows "
+              f"(nu up to 0.49999): {worst:.2e} ({100 * worst:.3g} %)."]
     return "\n".join(lines) + "\n"
 
 

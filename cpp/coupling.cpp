@@ -155,6 +155,10 @@ CoupledSolution solve_coupled(EyeSolver& eye, const OcularSurface& h, const Lens
     double trust = INFINITY;  // largest step of a safeguarded method [cm], set at n = 1
     double mark = INFINITY;   // the change when the best change last halved, and at which n
     int n_mark = 0;
+    // The lens solver's tolerances, tightened when the iteration stagnates: p = tension x
+    // curvature, and the tension of a stiff lens is E tau times a strain ~1e-3 that the ODE
+    // resolves to rtol, so its noise is ~rtol / strain relative and can exceed eps.
+    LensOptions lens_tol = lens_opt;
     auto stop = [&](const std::string& why) { out.stop_reason = why + history_text(out.history); };
     // Halve the step from u_base; the surface map stays increasing (a convex combination of two
     // increasing maps), so only the spline is refitted. Anderson keeps its history: its pairs
@@ -180,7 +184,7 @@ CoupledSolution solve_coupled(EyeSolver& eye, const OcularSurface& h, const Lens
         while (!lens_ok) {
             H.delta = out.delta.empty() ? nullptr : &out.delta;
             try {
-                out.lens = solve_lens(H, g, tau, E_lens, sigma_lens, lens_grid, lens_opt);
+                out.lens = solve_lens(H, g, tau, E_lens, sigma_lens, lens_grid, lens_tol);
                 lens_ok = true;
             } catch (const SolverFailure& e) {
                 if (n == 1) throw;  // no lens on the undeformed eye: an input problem, not coupling
@@ -233,6 +237,7 @@ CoupledSolution solve_coupled(EyeSolver& eye, const OcularSurface& h, const Lens
             if (change < opt.eps) {
                 out.converged = true;
                 out.stop_reason = "converged";
+                out.lens_rtol = lens_tol.rtol;
                 out.u = u_tilde;  // the last eye solution, consistent with this lens and load
                 return out;
             }
@@ -241,12 +246,18 @@ CoupledSolution solve_coupled(EyeSolver& eye, const OcularSurface& h, const Lens
                 mark = change;
                 n_mark = n;
             }
+            if (n - n_mark >= opt.tighten_after && lens_tol.rtol > opt.min_lens_rtol) {
+                const double f = std::max(1e-2, opt.min_lens_rtol / lens_tol.rtol);
+                lens_tol.rtol *= f;
+                lens_tol.atol *= f;
+                n_mark = n;
+                mark = change;
+            }
             if (n - n_mark >= opt.stall_iterations) {
                 std::ostringstream os;
                 os << "stalled: the relative change has not halved in " << opt.stall_iterations
-                   << " iterations and stays above eps = " << opt.eps
-                   << " (the lens solver's noise, set by solver.rtol and solver.atol, can limit it: tighten them"
-                      " or loosen solver.eps)";
+                   << " iterations and stays above eps = " << opt.eps << " (lens rtol " << lens_tol.rtol
+                   << "; the lens solver's noise can limit it: loosen solver.eps)";
                 stop(os.str());
                 break;
             }
@@ -337,6 +348,7 @@ CoupledSolution solve_coupled(EyeSolver& eye, const OcularSurface& h, const Lens
         stop(os.str());
     }
     if (out.u.rows() == 0) out.u = u;
+    out.lens_rtol = lens_tol.rtol;
     return out;
 }
 

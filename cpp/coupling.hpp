@@ -29,7 +29,11 @@ struct CouplingOptions {
     // longer (max over nodes) than trust_fraction x max|eta| of the first, rigid-eye lens solve.
     int max_step_halvings = 12;
     double trust_fraction = 0.25;
-    // Stop ("stalled") when the relative change has not halved for this many iterations.
+    // When the relative change has not halved for tighten_after iterations, the lens tolerances
+    // (rtol, atol) are divided by 100, down to min_lens_rtol; after stall_iterations more
+    // without halving, the iteration stops ("stalled").
+    int tighten_after = 10;
+    double min_lens_rtol = 1e-13;
     int stall_iterations = 25;
 };
 
@@ -54,6 +58,7 @@ struct CoupledSolution {
     std::string stop_reason;
     int iterations = 0;
     CouplingHistory history;
+    double lens_rtol = 0;         // the lens rtol in use at the end (tightened if it stagnated)
     double lens_seconds = 0, eye_seconds = 0, spline_seconds = 0;
 };
 

@@ -13,17 +13,17 @@ void bind_coupling(py::module_& m) {
         .def(py::init([](double eps, int max_iterations, std::string relaxation, double omega,
                          double knot_spacing, double spline_x_max, double divergence_factor,
                          int anderson_depth, int max_step_halvings, double trust_fraction,
-                         int stall_iterations) {
+                         int tighten_after, double min_lens_rtol, int stall_iterations) {
                  return CouplingOptions{eps, max_iterations, std::move(relaxation), omega,
                                         knot_spacing, spline_x_max, divergence_factor,
                                         anderson_depth, max_step_halvings, trust_fraction,
-                                        stall_iterations};
+                                        tighten_after, min_lens_rtol, stall_iterations};
              }),
              py::arg("eps") = 1e-6, py::arg("max_iterations") = 100, py::arg("relaxation") = "none",
              py::arg("omega") = 1.0, py::arg("knot_spacing") = 0.04, py::arg("spline_x_max") = 0.95,
              py::arg("divergence_factor") = 1e3, py::arg("anderson_depth") = 20,
              py::arg("max_step_halvings") = 12, py::arg("trust_fraction") = 0.25,
-             py::arg("stall_iterations") = 25)
+             py::arg("tighten_after") = 10, py::arg("min_lens_rtol") = 1e-13, py::arg("stall_iterations") = 25)
         .def_readwrite("eps", &CouplingOptions::eps)
         .def_readwrite("max_iterations", &CouplingOptions::max_iterations)
         .def_readwrite("relaxation", &CouplingOptions::relaxation)
@@ -34,6 +34,8 @@ void bind_coupling(py::module_& m) {
         .def_readwrite("anderson_depth", &CouplingOptions::anderson_depth)
         .def_readwrite("max_step_halvings", &CouplingOptions::max_step_halvings)
         .def_readwrite("trust_fraction", &CouplingOptions::trust_fraction)
+        .def_readwrite("tighten_after", &CouplingOptions::tighten_after)
+        .def_readwrite("min_lens_rtol", &CouplingOptions::min_lens_rtol)
         .def_readwrite("stall_iterations", &CouplingOptions::stall_iterations);
 
     py::class_<CoupledSolution>(m, "CoupledSolution")
@@ -46,6 +48,7 @@ void bind_coupling(py::module_& m) {
         .def_readonly("converged", &CoupledSolution::converged)
         .def_readonly("stop_reason", &CoupledSolution::stop_reason)
         .def_readonly("iterations", &CoupledSolution::iterations)
+        .def_readonly("lens_rtol", &CoupledSolution::lens_rtol)
         .def_property_readonly("du", [](const CoupledSolution& s) { return s.history.du; })
         .def_property_readonly("dp", [](const CoupledSolution& s) { return s.history.dp; })
         .def_property_readonly("omega", [](const CoupledSolution& s) { return s.history.omega; })

@@ -77,7 +77,8 @@ def cmd_run(a):
     from .plots.results import write_run_figures
 
     scene = load_scene(a.scene, a.set, a.accuracy)
-    print(f"eyelens run: {a.scene or 'baseline scene'} -> {a.out}", file=sys.stderr)
+    if not a.quiet:
+        print(f"eyelens run: {a.scene or 'baseline scene'} -> {a.out}", file=sys.stderr)
     result = pipeline.solve(scene, progress=_progress(a.quiet))
     folder = result.save(a.out)
     written = sorted(p.name for p in folder.iterdir())
@@ -142,7 +143,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--set", action="append", metavar="KEY=VALUE",
                    help="override a scene key, e.g. --set lens.E=0.4 (repeatable)")
     r.add_argument("--accuracy", choices=("fast", "balanced", "accurate"), help="accuracy preset")
-    r.add_argument("--quiet", action="store_true", help="no per-iteration progress")
+    r.add_argument("--quiet", action="store_true", help="no banner and no per-iteration progress")
     r.set_defaults(func=cmd_run)
 
     g = sub.add_parser("geometry", help="draw the eye/lens geometry and thickness figures")

@@ -32,13 +32,17 @@ def check_number(name: str, value) -> float:
 def check_range(name: str, value, lo: float, hi: float, *, lo_open: bool = False,
                 hi_open: bool = False, lo_name: str | None = None, hi_name: str | None = None) -> float:
     """Return float(value) if lo <= value <= hi (open ends as asked), else raise ParameterError."""
-    v = check_number(name, value)
+    lb = "(" if lo_open else "["
+    rb = ")" if hi_open else "]"
+    lo_s = f"{lo_name} = {lo:g}" if lo_name else f"{lo:g}"
+    hi_s = f"{hi_name} = {hi:g}" if hi_name else f"{hi:g}"
+    allowed = f"allowed range is {lb}{lo_s}, {hi_s}{rb}"
+    try:
+        v = check_number(name, value)
+    except ParameterError as e:  # wrong type or not finite: say what would have been accepted
+        raise ParameterError(f"{e}; {allowed}") from None
     below = v <= lo if lo_open else v < lo
     above = v >= hi if hi_open else v > hi
     if below or above:
-        lb = "(" if lo_open else "["
-        rb = ")" if hi_open else "]"
-        lo_s = f"{lo_name} = {lo:g}" if lo_name else f"{lo:g}"
-        hi_s = f"{hi_name} = {hi:g}" if hi_name else f"{hi:g}"
-        raise ParameterError(f"{name} = {value!r}: allowed range is {lb}{lo_s}, {hi_s}{rb}")
+        raise ParameterError(f"{name} = {value!r}: {allowed}")
     return v

@@ -172,6 +172,7 @@ def solve(scene=None, *, progress=None) -> Result:
             with st("strip"):
                 strip = _strip(model, u, eye_shape, S)
     summary = {"converged": sol.converged, "iterations": sol.iterations, "stop_reason": sol.stop_reason,
+               "lens_rtol": sol.lens_rtol,
                **post.summary_numbers(lens, surface, fields),
                "n_vertices": int(mesh.n_vertices), "n_dofs": int(model.n_dofs),
                "max_edge_length": float(mesh.max_edge_length),

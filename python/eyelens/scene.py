@@ -44,7 +44,7 @@ def _opt_num(lo, hi, lo_open=False):
 def _int(lo, hi):
     def f(k, v):
         if isinstance(v, bool) or not isinstance(v, int):
-            raise ParameterError(f"{k} = {v!r}: expected an integer")
+            raise ParameterError(f"{k} = {v!r}: expected an integer in [{lo}, {hi}]")
         return int(check_range(k, v, lo, hi))
     return f
 
@@ -67,7 +67,7 @@ def _modulus(k, v):
     if v == "heterogeneous":
         return v
     if isinstance(v, str):
-        raise ParameterError(f"{k} = {v!r}: expected a modulus in MPa or \"heterogeneous\"")
+        raise ParameterError(f"{k} = {v!r}: expected a modulus in MPa in (1e-09, 1e+06] or \"heterogeneous\"")
     return check_range(k, v, 1e-9, 1e6, lo_open=True)
 
 
@@ -214,6 +214,10 @@ class Scene:
             data = tomllib.loads(p.read_text())
         except FileNotFoundError:
             raise ParameterError(f"scene file {str(p)!r} does not exist") from None
+        except UnicodeDecodeError as e:
+            raise ParameterError(f"scene file {str(p)!r} is not UTF-8 text: {e.reason} at byte {e.start}") from None
+        except OSError as e:  # a directory, no permission, ...
+            raise ParameterError(f"scene file {str(p)!r} cannot be read: {e.strerror or e}") from None
         except tomllib.TOMLDecodeError as e:
             raise ParameterError(f"scene file {str(p)!r} is not valid TOML: {e}") from None
         return Scene(data)
