@@ -104,25 +104,31 @@ EvenSpline fit_delta(const SurfaceMap& map, const CouplingOptions& opt) {
     }
 }
 
-// Before the first iteration: every knot interval of the spline must hold a surface node,
-// otherwise its coefficients are set by the neighbouring data alone and the smoothed surface
-// is free to oscillate there (observed: stiff lenses on a 0.1 cm mesh then break down).
+// Before the first iteration: the spline must smooth, not interpolate. With surface nodes
+// farther apart than the knot spacing, some coefficients are pinned by a single node and the
+// coupled surface may oscillate there: a 0.1 cm mesh (nodes up to 0.046 cm apart) with 0.04 cm
+// knots converges at E = 50 to a spurious fixed point with 3x the displacement, while 0.09 cm
+// (0.040 cm apart) or 0.045 cm knots give the mesh-converged answer.
 void check_spline_resolution(const SurfaceMap& map, const CouplingOptions& opt) {
     fit_delta(map, opt);
     const int n_int = static_cast<int>(std::ceil(opt.spline_x_max / opt.knot_spacing - 1e-9));
-    std::vector<int> count(n_int, 0);
-    for (double x : map.R) {
-        const int j = static_cast<int>(std::floor(x / opt.knot_spacing));
-        if (j >= 0 && j < n_int) ++count[j];
-    }
-    for (int j = 0; j < n_int; ++j)
-        if (count[j] == 0) {
-            std::ostringstream os;
-            os << "mesh: no surface node in the knot interval [" << j * opt.knot_spacing << ", "
-               << (j + 1) * opt.knot_spacing << "] cm of the smoothing spline of H (knot spacing "
-               << opt.knot_spacing << " cm); use a finer mesh or a larger knot spacing";
-            throw SolverFailure("mesh", os.str());
+    const double x_end = n_int * opt.knot_spacing;
+    double prev = 0, gap = 0, where = 0;
+    for (double x : map.R) {  // increasing (surface_map checks it)
+        if (x > x_end) {
+            if (x - prev > gap) { gap = x - prev; where = prev; }
+            break;
         }
+        if (x - prev > gap) { gap = x - prev; where = prev; }
+        prev = x;
+    }
+    if (gap > opt.knot_spacing * (1 + 1e-9)) {
+        std::ostringstream os;
+        os << "mesh: surface nodes " << gap << " cm apart at r = " << where << " cm, farther than the knot spacing "
+           << opt.knot_spacing << " cm of the smoothing spline of H (it would interpolate instead of smooth); use a "
+           << "finer mesh or a knot spacing of at least " << gap << " cm";
+        throw SolverFailure("mesh", os.str());
+    }
 }
 
 }  // namespace
@@ -256,8 +262,12 @@ CoupledSolution solve_coupled(EyeSolver& eye, const OcularSurface& h, const Lens
             if (n - n_mark >= opt.stall_iterations) {
                 std::ostringstream os;
                 os << "stalled: the relative change has not halved in " << opt.stall_iterations
-                   << " iterations and stays above eps = " << opt.eps << " (lens rtol " << lens_tol.rtol
-                   << "; the lens solver's noise can limit it: loosen solver.eps)";
+                   << " iterations and stays above eps = " << opt.eps << " (best " << change_min << ", lens rtol "
+                   << lens_tol.rtol << "; "
+                   << (change_min < 1e3 * opt.eps
+                           ? "close to eps: the lens solver's noise limits it, loosen solver.eps)"
+                           : "far above eps: the iteration does not contract here, try another solver.relaxation "
+                             "or a smaller solver.omega)");
                 stop(os.str());
                 break;
             }

@@ -36,7 +36,8 @@ SUBSET = {
     "hetero:nu=0.4999,E=1000": "converged",
     "hetero:eye=flat_sclera,E=0.5": "refused",       # the field is not defined there
     "mesh:size=0.2,E=0.5": "refused",                # too coarse for the spline of H
-    "mesh:size=0.1,E=1000": "not_converged",         # accepted, but the stiff coupling fails there
+    "mesh:size=0.1,E=50": "refused",                 # nodes farther apart than the knots of H
+    "mesh:size=0.05,E=0.5": "converged",
     "mesh:size=0.05,E=1000": "converged",
 }
 

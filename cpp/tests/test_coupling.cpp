@@ -38,16 +38,17 @@ OcularSurface average_eye() {
     return OcularSurface{a_c, b_c, rc, rs, {l1, l2, l3, l4, l5, l6}, z_s, R_s, 1.2};
 }
 
-// P2 mesh of {0 <= r <= r_max, z_b <= z <= h(r)}: (s, t) in [0,1]^2 -> (r_max s, z_b + t (h - z_b)).
+// P2 mesh of {0 <= r <= r_max, z_b <= z <= h(r)}: (s, t) in [0,1]^2 -> (r_max s, z_b + t (h - z_b)),
 // Every node goes through the map, so the top edges follow h exactly at their three nodes.
-P2Mesh eye_mesh(const OcularSurface& h, int ns, int nt, double r_max = 0.95, double z_b = -1.0) {
+// graded: r = r_max s^2 (nodes bunched at the axis, sparse at r_max).
+P2Mesh eye_mesh(const OcularSurface& h, int ns, int nt, double r_max = 0.95, double z_b = -1.0, bool graded = false) {
     const int mi = 2 * ns + 1, mj = 2 * nt + 1;
     auto id = [&](int i, int j) { return j * mi + i; };
     P2Mesh mesh;
     mesh.points.resize(mi * mj, 2);
     for (int j = 0; j < mj; ++j)
         for (int i = 0; i < mi; ++i) {
-            const double r = r_max * i / (mi - 1.0), t = j / (mj - 1.0);
+            const double sr = i / (mi - 1.0), r = r_max * (graded ? sr * sr : sr), t = j / (mj - 1.0);
             mesh.points.row(id(i, j)) << r, z_b + t * (h.h(r) - z_b);
         }
     for (int j = 0; j < nt; ++j)
@@ -153,6 +154,22 @@ TEST_F(Coupling, MeshTooCoarseForTheSplineIsAMeshFailure) {
         EXPECT_EQ(e.kind, "mesh");
         EXPECT_EQ(std::string(e.what()).rfind("mesh: 13 surface nodes on [0, 0.96] cm", 0), 0u) << e.what();
     }
+}
+
+TEST_F(Coupling, SurfaceNodesFartherApartThanTheKnotsAreAMeshFailure) {
+    // 41 surface nodes (enough for 26 coefficients) but 0.047 cm apart next to r = 0.95.
+    EyeSolver graded(eye_mesh(h, 20, 4, 0.95, -1.0, true), 0.49, 6);
+    graded.set_modulus(0.2);
+    try {
+        solve_coupled(graded, h, g, tau, 0.1, 0.49, s, lens_opt, CouplingOptions{});
+        FAIL() << "expected SolverFailure";
+    } catch (const SolverFailure& e) {
+        EXPECT_EQ(e.kind, "mesh");
+        EXPECT_NE(std::string(e.what()).find("farther than the knot spacing 0.04 cm"), std::string::npos) << e.what();
+    }
+    CouplingOptions wide;
+    wide.knot_spacing = 0.05;  // the same mesh with knots wider than its gaps is accepted
+    EXPECT_TRUE(solve_coupled(graded, h, g, tau, 0.1, 0.49, s, lens_opt, wide).converged);
 }
 
 TEST_F(Coupling, BadOptionsThrow) {
