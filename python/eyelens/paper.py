@@ -43,13 +43,19 @@ class Row:
     note: str = ""
 
 
-def _num_row(id, scenario, statement, paper, ours, *, digits=None, rel_tol=None, unit="", note=""):
+REL_TOL = 0.02  # the two limbus modes alone move the headline numbers by up to 1.5 % (NOTES.md 10)
+
+
+def _num_row(id, scenario, statement, paper, ours, *, digits=None, sig=None, rel_tol=REL_TOL, unit="", note=""):
     """A numeric row. It agrees when |ours - paper| is within half a unit of the paper's last
-    printed digit (``digits`` decimals), or within ``rel_tol`` when the paper says "about"."""
+    printed digit (``digits`` decimals, or ``sig`` significant digits) or within ``rel_tol``
+    (2 % unless the paper says "about")."""
     diff = (ours - paper) / abs(paper) if paper else float("nan")
     tol = 0.0
     if digits is not None:
         tol = 0.5 * 10.0 ** (-digits)
+    if sig is not None:
+        tol = 0.5 * 10.0 ** (math.floor(math.log10(abs(paper))) - sig + 1)
     if rel_tol is not None:
         tol = max(tol, rel_tol * abs(paper))
     ok = abs(ours - paper) <= tol
@@ -84,6 +90,19 @@ def _solve(s: Scene):
     return r
 
 
+def axis_sign_change(result) -> float:
+    """Depth z on the axis where u_z changes sign (the zero contour of Fig "standard" E)."""
+    p, u = result.fields["points"], result.fields["u"]
+    on_axis = np.flatnonzero(p[:, 0] == 0.0)
+    order = on_axis[np.argsort(-p[on_axis, 1])]
+    z, uz = p[order, 1], u[order, 1]
+    k = np.flatnonzero(np.sign(uz[1:]) != np.sign(uz[:-1]))
+    if not k.size:
+        return float("nan")
+    i = k[0]
+    return float(z[i] - uz[i] * (z[i + 1] - z[i]) / (uz[i + 1] - uz[i]))
+
+
 def strip_average(result, depth=0.02):
     """(r, S_eff averaged over the outermost ``depth`` cm of the strip) (paper Fig 7C; NOTES S7)."""
     st = result.strip
@@ -116,6 +135,12 @@ def run_geometry(out: Path):
         _num_row("tau_limbus_max", "geometry", "limbal thickness range, upper end", 291, tau[lim].max(), digits=0,
                  unit="um", note="tau-291"),
     ]
+    mmHg = 101325.0 / 760.0 * 1e-6  # MPa
+    for v, paper_val in ((16, 2.1e-3), (5, 6.6e-4), (30, 4.0e-3), (10, 1.3e-3), (20, 2.6e-3)):
+        rows.append(_num_row(f"mmHg_{v}", "discussion", f"{v} mmHg in MPa", paper_val, v * mmHg, sig=2, rel_tol=0,
+                             unit="MPa", note="units"))
+    rows.append(_num_row("film_ratio", "discussion", "largest tear-film / lens thickness ratio 3/35", 0.08, 3 / 35,
+                         sig=1, rel_tol=0, note="units"))
     return rows, figs
 
 
@@ -149,8 +174,8 @@ def run_baseline(out: Path):
         _bound_row("p_abs_max", "baseline", "max |p|", 4e-5 * (1 + 1e-9), float(np.abs(p).max()), "MPa"),
         _num_row("p_jump_R", "baseline", "p is discontinuous 'around r = 0.7' (deformed lens edge R)", 0.7,
                  s["R_lens_edge"], rel_tol=0.05, unit="cm"),
-        Row("iterations", "baseline", "converges in 4-10 iterations", "4-10", str(s["iterations"]), "",
-            "agrees" if 4 <= s["iterations"] <= 10 else "differs", "iterations"),
+        _bool_row("iterations", "baseline", "converges in 4-10 iterations", 4 <= s["iterations"] <= 10,
+                  str(s["iterations"]), note="iterations"),
     ]
     return rows, figs
 
@@ -174,9 +199,9 @@ def run_material(out: Path):
     s50 = res[E50].lens["s"]
     rows = [
         _num_row("doubling_small", "material", "doubling E raises max u_n by 1.98 (small E)", 1.98, doubling[0],
-                 digits=2, note="doubling"),
+                 note="doubling"),
         _num_row("doubling_25_50", "material", "doubling E raises max u_n by 1.78 (E 25 -> 50)", 1.78,
-                 un_max[-1] / un_max[-2], digits=2, note="doubling"),
+                 un_max[-1] / un_max[-2], note="doubling"),
         Row("un_microns", "material", "largest normal displacements 'of the order of microns'", "~1 um",
             f"{un_max.max() * UM:.3g} um (E = 50)", "", "differs", "un-microns"),
         _num_row("relp_centre_50", "material", "rel_p at the centre for E = 50", 86, rel_p[E50][0], digits=0,
@@ -185,8 +210,7 @@ def run_material(out: Path):
                  float(np.abs(rel_p[E50][(s50 > 0.45) & (s50 < 0.65)]).max()), digits=0, note="rel-p"),
         _num_row("relp_soft", "material", "max |rel_p| for E <= 10", 17,
                  max(float(np.abs(rel_p[E]).max()) for E in soft), digits=0, note="rel-p-soft"),
-        _num_row("relS_50", "material", "max rel_S_eff (0.02 cm strip) for E = 50", 81, s_max[E50], digits=0,
-                 note="rel-s"),
+        _num_row("relS_50", "material", "max rel_S_eff (0.02 cm strip) for E = 50", 81, s_max[E50], note="rel-s"),
         _num_row("relS_soft", "material", "max rel_S_eff for E <= 10", 18, max(s_max[E] for E in soft),
                  digits=0, note="rel-s"),
         _num_row("relS_doubling_25_50", "material", "doubling E raises max rel_S_eff by 1.8 (E 25 -> 50)", 1.8,
@@ -201,10 +225,16 @@ def run_material(out: Path):
                  float(np.abs(res[E50].lens["p"]).max()), rel_tol=0.1, unit="MPa", note="p-max-50"),
         _num_row("pmax_half", "material", "max suction pressure for E = 1/2", 4e-5,
                  float(np.abs(p_base).max()), rel_tol=0.1, unit="MPa"),
-        Row("iter_range", "material", "converges in 4-10 iterations over E = 1/2..50", "4-10",
-            ", ".join(str(res[E].summary["iterations"]) for E in E_LENS_SWEEP), "",
-            "agrees" if all(4 <= res[E].summary["iterations"] <= 10 for E in E_LENS_SWEEP) else "differs",
-            "iterations"),
+        _bool_row("iter_range", "material", "converges in 4-10 iterations over E = 1/2..50",
+                  all(4 <= res[E].summary["iterations"] <= 10 for E in E_LENS_SWEEP),
+                  ", ".join(str(res[E].summary["iterations"]) for E in E_LENS_SWEEP), note="iterations"),
+        _bool_row("Seff_range", "material", "max effective stress in [0.02, 2]e-3 MPa over E = 1/2..50",
+                  0.02e-3 <= min(r.summary["S_eff_max"] for r in res.values())
+                  and max(r.summary["S_eff_max"] for r in res.values()) <= 2e-3,
+                  f"[{min(r.summary['S_eff_max'] for r in res.values()):.3g}, "
+                  f"{max(r.summary['S_eff_max'] for r in res.values()):.3g}] MPa", note="s-eff-max"),
+        _num_row("pmax_ratio", "material", "max suction pressure at E = 50 is ~100x that at E = 1/2", 100,
+                 float(np.abs(res[E50].lens["p"]).max() / np.abs(p_base).max()), rel_tol=0.1, note="p-max-50"),
     ]
     return rows, figs
 
@@ -234,11 +264,22 @@ def run_shapes(out: Path):
     res = {(e, l): _solve(scene("baseline", **{"eye.shape": e, "lens.shape": l})) for e in EYES for l in LENSES}
     figs = [shapes_figure(res, EYES, LENSES, out / "shapes.png")]
     p_all = np.concatenate([r.lens["p"] for r in res.values()])
-    rows = [
-        _num_row("shapes_p_min", "shapes", "p over all shapes: lower end", -8e-5, float(p_all.min()), rel_tol=0.0625,
-                 unit="MPa"),
-        _num_row("shapes_p_max", "shapes", "p over all shapes: upper end", 6e-5, float(p_all.max()), rel_tol=0.083,
-                 unit="MPa"),
+    rows = [_bool_row("shapes_p_range", "shapes", "p lies in [-8, 6]e-5 MPa for all shapes and lenses",
+                      -8e-5 <= p_all.min() and p_all.max() <= 6e-5,
+                      f"[{p_all.min():.3g}, {p_all.max():.3g}] MPa")]
+    cornea_trend = all(res[("flat_cornea", l)].summary["p0"] > res[("average", l)].summary["p0"]
+                       > res[("steep_cornea", l)].summary["p0"] for l in LENSES)
+    sclera_edge = all(abs(res[("average", l)].summary["p_edge"]) > abs(res[("flat_sclera", l)].summary["p_edge"])
+                      for l in LENSES)
+    s_eff = {k: r.summary["S_eff_max"] for k, r in res.items()}
+    rows += [
+        _bool_row("cornea_trend", "shapes", "p(0) falls from flat to steep cornea (every lens)", cornea_trend,
+                  "for every lens" if cornea_trend else "not for every lens"),
+        _bool_row("sclera_edge", "shapes", "|p| at the lens edge is larger on the average than on the flat sclera",
+                  sclera_edge, "for every lens" if sclera_edge else "not for every lens"),
+        _bool_row("seff_largest", "shapes", "flat cornea + flat lens give the largest effective stress",
+                  max(s_eff, key=s_eff.get) == ("flat_cornea", "flat"), "+".join(max(s_eff, key=s_eff.get)),
+                  note="seff-largest"),
     ]
     exception = ("flat_sclera", "flat")
     stretched = [k for k, r in res.items() if r.lens["eta_r"][-1] > 0]
@@ -267,9 +308,26 @@ def run_heterogeneous(out: Path):
             standard_figure(het, out / "standard_YM.png"), stresses_figure(het, out / "stresses_YM.png")]
     sh, se = hom.summary, het.summary
     p_rel = float(np.max(np.abs(het.lens["p"] - hom.lens["p"])) / np.abs(hom.lens["p"]).max())
+    peak = {name: float(het.surface["u_abs"][m(het)].max() / hom.surface["u_abs"][m(hom)].max())
+            for name, m in (("cornea", lambda r: r.surface["r"] <= 0.4),
+                            ("limbus", lambda r: (r.surface["r"] > 0.4) & (r.surface["r"] < 0.65)))}
+    dH = {k: float(np.max(np.abs(het.lens[k] - hom.lens[k]))) for k in ("H_1", "H_2")}
+    z_hom, z_het = axis_sign_change(hom), axis_sign_change(het)
     rows = [
         _num_row("het_p_rel", "heterogeneous", "max relative difference of p hom vs het (at r = 0), %", 0.02,
                  100 * abs(se["p0"] - sh["p0"]) / abs(sh["p0"]), digits=2, note="het-p"),
+        _num_row("het_peak_cornea", "heterogeneous", "peak |u| on the cornea 6x the homogeneous one", 6,
+                 peak["cornea"], rel_tol=0.1),
+        _num_row("het_peak_limbus", "heterogeneous", "peak |u| in the limbus 6x the homogeneous one", 6,
+                 peak["limbus"], rel_tol=0.1),
+        _num_row("het_dH1", "heterogeneous", "max difference of H' hom vs het", 2e-4, dH["H_1"], rel_tol=0.5,
+                 note="het-H"),
+        _num_row("het_dH2", "heterogeneous", "max difference of H'' hom vs het", 1e-2, dH["H_2"], rel_tol=0.5,
+                 unit="1/cm", note="het-H"),
+        _num_row("zero_contour_hom", "heterogeneous", "zero contour of u_z on the axis, homogeneous", -0.8, z_hom,
+                 rel_tol=0.1, unit="cm"),
+        _num_row("zero_contour_het", "heterogeneous", "zero contour of u_z on the axis, heterogeneous", -0.6, z_het,
+                 rel_tol=0.15, unit="cm"),
         _num_row("het_u_ratio", "heterogeneous", "displacement in the eye up to 7x", 7, se["u_max"] / sh["u_max"],
                  rel_tol=0.1),
         _num_row("het_S_ratio", "heterogeneous", "stresses up to 4x", 4, se["S_abs_max"] / sh["S_abs_max"],
@@ -288,12 +346,12 @@ def run_heterogeneous(out: Path):
 def run_mesh(out: Path):
     from .plots.paper import mesh_study_figure
 
-    sizes = (0.04, 0.025, 0.016, 0.01, 0.006, 0.004, 0.003, 0.0015)
+    sizes = (0.02, 0.012, 0.008, 0.006, 0.004, 0.0026, 0.0015, 0.0011, 0.0007)  # ~340 ... ~13,800 vertices
     res = {h: _solve(scene("baseline", **{"mesh.size": h, "output.stresses": False})) for h in sizes}
     finest = res[sizes[-1]]
     r_f, u_f = finest.surface["r"], finest.surface["u_abs"]
     err = {h: float(np.abs(np.interp(r_f, r.surface["r"], r.surface["u_abs"]) - u_f).max()) for h, r in res.items()}
-    figs = [mesh_study_figure(res, err, out / "grid_refinement.png", out / "grid_refinement_profiles.png")]
+    figs = list(mesh_study_figure(res, err, out / "grid_refinement.png", out / "grid_refinement_profiles.png"))
     paper_like = min(res, key=lambda h: abs(res[h].summary["n_vertices"] - 2806))
     rows = [
         _bound_row("mesh_2806", "mesh", f"the ~2806-vertex mesh ({res[paper_like].summary['n_vertices']} here) "

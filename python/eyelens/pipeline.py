@@ -114,6 +114,15 @@ def lens_dict(L) -> dict:
     return d
 
 
+def surface_slopes(eye_shape, R, delta) -> dict:
+    """H' and H'' of the surface the lens sat on, at the deformed lens points R."""
+    _, h1, h2 = eye_shape.eval(R)
+    if delta is not None:
+        _, d1, d2 = delta.eval(np.asarray(R))
+        h1, h2 = h1 + d1, h2 + d2
+    return {"H_1": h1, "H_2": h2}
+
+
 def solve(scene=None, *, progress=None) -> Result:
     """Solve a scene (a :class:`Scene`, a dict, a TOML path, or None for the baseline).
 
@@ -131,6 +140,7 @@ def solve(scene=None, *, progress=None) -> Result:
         with st("lens"):
             L = _call(_core.solve_lens, eye_shape.core, None, *args[1:], lens_options(scene))
         lens = lens_dict(L)
+        lens.update(surface_slopes(eye_shape, lens["R"], None))
         summary = {"converged": True, "iterations": 0, "stop_reason": "rigid eye: lens only",
                    **post.summary_numbers(lens, {}, {}), "n_vertices": 0, "n_dofs": 0}
         return _finish(scene, st, summary, lens=lens)
@@ -152,6 +162,7 @@ def solve(scene=None, *, progress=None) -> Result:
     st.t["spline"] += sol.spline_seconds
 
     lens = lens_dict(sol.lens)
+    lens.update(surface_slopes(eye_shape, lens["R"], sol.delta))
     u = np.asarray(sol.u)
     prof = model.surface_profile(u, eye_shape)
     surface = {"r": prof["r"], "u_r": prof["u_r"], "u_z": prof["u_z"], "u_n": prof["u_n"], "u_abs": prof["norm"]}

@@ -90,7 +90,7 @@ def shapes_figure(res, eyes, lenses, path) -> Path:
     return _save(fig, path)
 
 
-def mesh_study_figure(res, err, path_a, path_profiles) -> Path:
+def mesh_study_figure(res, err, path_a, path_profiles) -> tuple[Path, Path]:
     """A: max |(|u|) - (|u|)_finest| on Gamma_out vs max edge length; B: |u| on Gamma_out per mesh."""
     sizes = sorted(res, reverse=True)
     edge = [res[h].summary.get("max_edge_length", h) for h in sizes]
@@ -110,4 +110,4 @@ def mesh_study_figure(res, err, path_a, path_profiles) -> Path:
     ax.set(xlim=(0, 1.0), xlabel="eye reference r [cm]", ylabel=r"$\|u\|$ on $\Gamma_{out}$ [µm]",
            title="|u| on the ocular surface for every mesh")
     ax.legend(fontsize=8)
-    return _save(fig, path_profiles)
+    return Path(path_a), _save(fig, path_profiles)
