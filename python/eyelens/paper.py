@@ -271,13 +271,14 @@ def run_shapes(out: Path):
                        > res[("steep_cornea", l)].summary["p0"] for l in LENSES)
     sclera_edge = all(abs(res[("average", l)].summary["p_edge"]) > abs(res[("flat_sclera", l)].summary["p_edge"])
                       for l in LENSES)
-    s_eff = {k: r.summary["S_eff_max"] for k, r in res.items()}
+    # strip averages, as the paper's figures use, so the lens-edge jump does not decide the ranking
+    s_eff = {k: float(np.nanmax(strip_average(r)[1])) for k, r in res.items()}
     rows += [
         _bool_row("cornea_trend", "shapes", "p(0) falls from flat to steep cornea (every lens)", cornea_trend,
                   "for every lens" if cornea_trend else "not for every lens"),
         _bool_row("sclera_edge", "shapes", "|p| at the lens edge is larger on the average than on the flat sclera",
                   sclera_edge, "for every lens" if sclera_edge else "not for every lens"),
-        _bool_row("seff_largest", "shapes", "flat cornea + flat lens give the largest effective stress",
+        _bool_row("seff_largest", "shapes", "flat cornea + flat lens give the largest effective stress (0.02 cm strip average)",
                   max(s_eff, key=s_eff.get) == ("flat_cornea", "flat"), "+".join(max(s_eff, key=s_eff.get)),
                   note="seff-largest"),
     ]
