@@ -76,9 +76,33 @@ PointLocator::PointLocator(const P2Mesh& mesh) : mesh_(mesh) {
     for (int e = 0; e < M; ++e) cells(box[e], [&](int c) { items_[fill[c]++] = e; });
 }
 
+// False when (r, z) lies farther than pad outside the straight triangle of the corners: then it
+// is farther than pad - bulge from the curved element too (see the constructor), and the Newton
+// inversion can be skipped. Bucket cells near the finely meshed surface list tens of elements;
+// without this test each point paid a Newton solve per candidate (36k strip points took ~1 s).
+static bool near_straight_triangle(const p2::Nodes& X, const Eigen::Vector2d& target, double pad) {
+    for (int k = 0; k < 3; ++k) {
+        const Eigen::Vector2d a = X.row(k), b = X.row((k + 1) % 3), c = X.row((k + 2) % 3);
+        const Eigen::Vector2d d = b - a;
+        const double len = d.norm();
+        // Signed distance of the target outside edge ab (positive on the side away from c).
+        const double cross_t = d(0) * (target(1) - a(1)) - d(1) * (target(0) - a(0));
+        const double cross_c = d(0) * (c(1) - a(1)) - d(1) * (c(0) - a(0));
+        if (!(len > 0) || cross_c == 0) return true;  // degenerate: let Newton decide
+        const double outside = -std::copysign(1.0, cross_c) * cross_t / len;
+        if (outside > pad) return false;
+    }
+    return true;
+}
+
 bool PointLocator::try_element(int e, double r, double z, double tol, Hit& hit, double& dist) const {
     const p2::Nodes X = element_nodes(mesh_, e);
     const Eigen::Vector2d target(r, z);
+    static const int edge[3][3] = {{0, 1, 3}, {1, 2, 4}, {2, 0, 5}};
+    double bulge = 0;
+    for (const auto& ed : edge) bulge += (X.row(ed[2]) - 0.5 * (X.row(ed[0]) + X.row(ed[1]))).norm();
+    // 1e-9 * diam: round-off margin, so that points on an edge are never rejected.
+    if (!near_straight_triangle(X, target, bulge + (tol + 1e-9) * diam_[e])) return false;
     Eigen::Vector2d xi(1.0 / 3, 1.0 / 3);
     for (int it = 0; it < 40; ++it) {
         const p2::Shape s = p2::shape(xi(0), xi(1));
