@@ -25,6 +25,7 @@ class FFMesh:
     triangles: np.ndarray   # (nt, 3) 0-based, counter-clockwise
     edges: np.ndarray       # (nbe, 2) 0-based boundary edges
     edge_labels: np.ndarray  # (nbe,)
+    source: str = "file"     # "eyelens", "freefem" (dev fallback) or "file"
 
     @property
     def n_vertices(self) -> int:
@@ -36,7 +37,8 @@ class FFMesh:
         return idx[np.argsort(self.points[idx, 0])]
 
 
-def from_triangulation(points, triangles, z_bottom: float, tol: float = 1e-9) -> FFMesh:
+def from_triangulation(points, triangles, z_bottom: float, tol: float = 1e-9,
+                       source: str = "eyelens") -> FFMesh:
     """Corner vertices of a (P1 or P2) triangulation, compacted, oriented, with labelled edges.
 
     ``triangles`` may have 6 columns (P2); only the first three (the corners) are kept.
@@ -62,7 +64,7 @@ def from_triangulation(points, triangles, z_bottom: float, tol: float = 1e-9) ->
     labels = np.full(len(edges), SURFACE)
     labels[(np.abs(p0[:, 1] - z_bottom) < tol) & (np.abs(p1[:, 1] - z_bottom) < tol)] = BOTTOM
     labels[(np.abs(p0[:, 0]) < tol) & (np.abs(p1[:, 0]) < tol)] = AXIS
-    return FFMesh(pts, tri, edges, labels)
+    return FFMesh(pts, tri, edges, labels, source)
 
 
 def write_msh(mesh: FFMesh, path) -> Path:
@@ -123,6 +125,12 @@ def dev_polygon(surface, size=0.004, lens_zone=0.8, outer_size=0.03, inner_size=
     n = max(int(round(m[-1])), 4)
     target = np.linspace(0.0, m[-1], n + 1)
     rs, zs = np.interp(target, m, r), np.interp(target, m, z)
+    # back onto the curve: by r on the graph part, by angle on the steep scleral part
+    steep = rs > min(0.9, 0.75 * surface.R_eye)
+    phi = np.arctan2(zs[steep] - surface.z_s, rs[steep])
+    rs[steep] = np.minimum(surface.R_s * np.cos(phi), surface.R_eye)
+    zs[steep] = surface.z_s + surface.R_s * np.sin(phi)
+    zs[~steep] = surface.h_vec(rs[~steep])
     rs[0], zs[0] = 0.0, surface.h(0.0)
     rs[-1], zs[-1] = surface.R_eye, surface.h(surface.R_eye)
     z_b = zs[-1]
@@ -164,4 +172,5 @@ def dev_mesh(surface, workdir, size=0.004, lens_zone=0.8, freefem="FreeFem++") -
     m = read_msh(out)
     # buildmesh keeps the polygon vertices; re-derive the labels from the geometry so that
     # both mesh sources go through the same code.
-    return from_triangulation(m.points, m.triangles, z_bottom=surface.h(surface.R_eye))
+    return from_triangulation(m.points, m.triangles, z_bottom=surface.h(surface.R_eye),
+                              source="freefem")

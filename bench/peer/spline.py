@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.interpolate import PPoly, make_lsq_spline
+from scipy.interpolate import BSpline, PPoly, make_lsq_spline
 
 
 class EvenSpline:
@@ -30,7 +30,10 @@ class EvenSpline:
         y = np.concatenate([delta[::-1], delta])
         inner = np.arange(-n + 1, n) * spacing
         t = np.concatenate([[-self.x_max] * 4, inner, [self.x_max] * 4])
-        self.bspline = make_lsq_spline(x, y, t, k=3)
+        sp = make_lsq_spline(x, y, t, k=3)
+        # On symmetric knots an even spline has symmetric coefficients; the LSQ solution has
+        # them up to rounding, so symmetrize to make delta exactly even.
+        self.bspline = BSpline(t, 0.5 * (sp.c + sp.c[::-1]), 3)
         pp = PPoly.from_spline(self.bspline)
         # Keep the pieces on [0, x_max] for a fast scalar Horner evaluation.
         first = np.searchsorted(pp.x, 0.0, side="right") - 1
