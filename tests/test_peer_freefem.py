@@ -174,3 +174,22 @@ def test_coupled_peer_on_a_coarse_mesh_reproduces_notes(surface, tmp_path):
     assert 1.00597 < res.lens.Sigma < 1.0060004
     assert np.allclose(normal_displacement(surface, r[:1], res.surface["u_r"][:1],
                                            res.surface["u_z"][:1]), un[:1])
+
+
+@needs_freefem
+def test_jump_factors_integrate_the_loaded_part_exactly(surface, tmp_path):
+    m = ffmesh.dev_mesh(surface, tmp_path, size=0.03)
+    eye_ = FreeFemEye(m, tmp_path, 0.2, 0.49)
+    A, B = eye_._A, eye_._B
+    k = int(np.argmin(np.abs(A[:, 0] - 0.7)))
+    r_cut = A[k, 0] + 0.37 * (B[k, 0] - A[k, 0])
+    jump = eye_.jump_factors(r_cut)
+    t, w = np.polynomial.legendre.leggauss(5)
+    t, w = (t + 1) / 2, w / 2
+    c = np.array([q[2] for q in jump])
+    # Interpolatory on 5 nodes: exact for degree <= 4, up to the rounding of a 5x5 Vandermonde.
+    f = np.polynomial.Polynomial([0.3, -1.0, 2.0, 0.5, -4.0])
+    assert np.sum(w * c * f(t)) == pytest.approx(f.integ()(0.37) - f.integ()(0.0), rel=1e-12)
+    pts = np.array([q[:2] for q in jump])
+    assert np.allclose(pts, A[k] + t[:, None] * (B[k] - A[k]), atol=1e-15)
+    assert eye_.jump_factors(A[k, 0]) == []  # r_cut on a vertex: nothing to correct

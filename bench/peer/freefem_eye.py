@@ -3,6 +3,12 @@
 Python writes the pressure samples to a file, runs ``FreeFem++ -nw -v 0 eye.edp``, and reads
 the displacement back; every run re-reads the mesh, re-assembles and re-factorizes, as a
 script called once per iteration does.
+
+The load jumps from p_edge to 0 at the eye radius r_cut of the lens edge, inside some surface
+edge. FreeFem's ``int1d`` only has fixed Gauss rules, which smear that jump (1.6e-3 of max |u_n|
+near the edge on a 0.004 cm mesh). With ``exact_jump`` (default) Python passes, for the Gauss
+points of that one edge, factors that make the rule exact for the loaded part only, as eyelens
+does by splitting the edge (NOTES.md 5.3, S13).
 """
 from __future__ import annotations
 
@@ -14,8 +20,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from numpy.polynomial.legendre import leggauss
 
-from .ffmesh import FFMesh, write_msh
+from .ffmesh import SURFACE, FFMesh, write_msh
 
 HERE = Path(__file__).resolve().parent
 EDP = HERE / "eye.edp"
@@ -37,12 +44,14 @@ class EyeSolution:
     u_max: float            # max over nodes of |u| [cm]
     process_s: float        # wall time of the FreeFem process, start-up included
     freefem_s: float        # FreeFem's own clock() from start of script to end of output
+    check: float            # FreeFem's integral of (load cut-off) x ds over the surface
 
 
 class FreeFemEye:
     """Eye solver driving FreeFem++ through files in ``workdir``."""
 
-    def __init__(self, mesh: FFMesh, workdir, E_eye: float, nu: float, freefem: str | None = None):
+    def __init__(self, mesh: FFMesh, workdir, E_eye: float, nu: float, freefem: str | None = None,
+                 exact_jump: bool = True):
         self.freefem = freefem or find_freefem()
         if self.freefem is None:
             raise RuntimeError("FreeFem++ not found on PATH (set $FREEFEM)")
@@ -50,6 +59,12 @@ class FreeFemEye:
         self.workdir.mkdir(parents=True, exist_ok=True)
         self.mesh_file = write_msh(mesh, self.workdir / "eye.msh")
         self.E, self.nu = E_eye, nu
+        self.exact_jump = exact_jump
+        e = mesh.edges[mesh.edge_labels == SURFACE]
+        a, b = mesh.points[e[:, 0]], mesh.points[e[:, 1]]
+        swap = a[:, 0] > b[:, 0]
+        self._A = np.where(swap[:, None], b, a)  # surface chords, left end first
+        self._B = np.where(swap[:, None], a, b)
         self.runs = 0
 
     def solve(self, r_k, P_k, r_cut: float) -> EyeSolution:
@@ -58,6 +73,9 @@ class FreeFemEye:
         with open(load, "w") as f:
             f.write(f"{len(r_k)} {r_cut:.17g}\n")
             f.writelines(f"{r:.17g} {p:.17g}\n" for r, p in zip(r_k, P_k))
+            jump = self.jump_factors(r_cut) if self.exact_jump else []
+            f.write(f"{len(jump)}\n")
+            f.writelines(f"{x:.17g} {y:.17g} {c:.17g}\n" for x, y, c in jump)
         cmd = [self.freefem, "-nw", "-v", "0", str(EDP), "-mesh", str(self.mesh_file),
                "-load", str(load), "-out", str(self.workdir), "-E", repr(self.E), "-nu", repr(self.nu)]
         t0 = time.perf_counter()
@@ -67,7 +85,38 @@ class FreeFemEye:
             raise RuntimeError(f"FreeFem++ failed (code {proc.returncode}):\n{proc.stdout[-2000:]}\n"
                                f"{proc.stderr[-2000:]}")
         self.runs += 1
-        return self._read(process_s)
+        sol = self._read(process_s)
+        if self.exact_jump:
+            want = self.loaded_moment(r_cut)
+            if abs(sol.check - want) > 1e-10 * want:
+                raise RuntimeError(f"FreeFem load cut-off: int x ds = {sol.check!r}, expected {want!r} "
+                                   "(the jump-edge Gauss points were not matched)")
+        return sol
+
+    def jump_factors(self, r_cut: float):
+        """[(x_q, y_q, c_q)] on the chord containing r_cut: sum_q w_q c_q f(t_q) equals the
+        integral of f over the loaded fraction [0, tau] for polynomials of degree <= 4."""
+        inside = (self._A[:, 0] < r_cut) & (self._B[:, 0] > r_cut)
+        if not inside.any():
+            return []  # r_cut on a vertex: the cut-off of each Gauss point is exact
+        k = int(np.argmax(inside))
+        A, B = self._A[k], self._B[k]
+        tau = (r_cut - A[0]) / (B[0] - A[0])
+        t, w = leggauss(5)
+        t, w = (t + 1) / 2, w / 2       # FreeFem's qf5pE on [0, 1]
+        V = np.vander(t, 5, increasing=True)
+        W = np.linalg.solve(V.T, tau ** np.arange(1, 6) / np.arange(1, 6))
+        return [(*(A + tq * (B - A)), cq) for tq, cq in zip(t, W / w)]
+
+    def loaded_moment(self, r_cut: float) -> float:
+        """Exact integral of r ds over the surface chords up to r_cut (the FreeFem check)."""
+        A, B = self._A, self._B
+        L = np.hypot(*(B - A).T)
+        dr = B[:, 0] - A[:, 0]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            frac = np.where(dr > 0, np.clip((r_cut - A[:, 0]) / dr, 0.0, 1.0), 1.0 * (A[:, 0] <= r_cut))
+        end = A[:, 0] + frac * (B[:, 0] - A[:, 0])
+        return float(np.sum(L * frac * 0.5 * (A[:, 0] + end)))
 
     def _read(self, process_s: float) -> EyeSolution:
         s = np.loadtxt(self.workdir / "surface.txt")
@@ -80,4 +129,4 @@ class FreeFemEye:
             raise RuntimeError("dofs.txt: the two components differ in length")
         info = (self.workdir / "info.txt").read_text().split()
         return EyeSolution(s[:, 0], s[:, 1], s[:, 2], s[:, 3], np.column_stack([ur, uz]),
-                           float(info[1]), process_s, float(info[3]))
+                           float(info[1]), process_s, float(info[3]), float(info[4]))
