@@ -69,24 +69,25 @@ def eyelens_mesh(scene):
                                      z_bottom=eye_shape.z_bottom, source="eyelens")
 
 
-def peer_problem(scene, mesh, workdir):
+def peer_problem(scene, mesh, workdir, exact_jump=True):
     h = shapes.Surface(scene.eye_shape())
     g = shapes.Posterior(scene.lens_shape())
     tau = shapes.Thickness(scene.thickness())
     lens = Lens(h, g, tau, scene["lens.E"], scene["lens.nu"],
                 lens_grid(g.R_lens, scene["solver.lens_grid_step"]),
                 rtol=scene["solver.rtol"], atol=scene["solver.atol"])
-    eye = FreeFemEye(mesh, workdir, scene["eye.E"], scene["eye.nu"])
+    eye = FreeFemEye(mesh, workdir, scene["eye.E"], scene["eye.nu"], exact_jump=exact_jump)
     return h, lens, eye
 
 
-def solve_peer(scene, mesh, workdir):
+def solve_peer(scene, mesh, workdir, exact_jump=True):
     t0 = time.perf_counter()
-    h, lens, eye = peer_problem(scene, mesh, workdir)   # writes the mesh file
+    h, lens, eye = peer_problem(scene, mesh, workdir, exact_jump)   # writes the mesh file
     setup_s = time.perf_counter() - t0
     res = run_peer(lens, eye, h, eps=scene["solver.eps"], max_iterations=scene["solver.max_iterations"],
                    knot_spacing=scene["solver.knot_spacing"])
     res.setup_s = setup_s
+    res.exact_jump = exact_jump
     res.total_s = setup_s + res.wall_s
     return res
 
@@ -102,14 +103,27 @@ def solve_eyelens(scene):
 
 
 def agreement(peer, el) -> dict:
-    """Max relative differences of the profiles, peer interpolated onto eyelens's points."""
+    """Max relative differences of the profiles.
+
+    u_n is compared at the surface points both pipelines share (the mesh vertices: same r to
+    rounding), so no interpolation enters; failing those (a different mesh), the peer's u_n is
+    interpolated linearly onto eyelens's points.
+    """
     r_el, un_el = np.asarray(el.surface["r"]), np.asarray(el.surface["u_n"])
-    un_peer = np.interp(r_el, peer.surface["r"], peer.surface["u_n"])
+    r_pe, un_pe = peer.surface["r"], peer.surface["u_n"]
+    j = np.clip(np.searchsorted(r_pe, r_el), 1, len(r_pe) - 1)
+    near = np.where(np.abs(r_pe[j] - r_el) < np.abs(r_pe[j - 1] - r_el), j, j - 1)
+    common = np.abs(r_pe[near] - r_el) < 1e-10
+    if common.sum() > 10:
+        r_el, un_el, un_peer = r_el[common], un_el[common], un_pe[near[common]]
+    else:
+        un_peer = np.interp(r_el, r_pe, un_pe)
     s_el, p_el = np.asarray(el.lens["s"]), np.asarray(el.lens["p"])
     p_peer = np.interp(s_el, peer.lens.s, peer.lens.p)
     d_un = np.abs(un_peer - un_el)
     d_p = np.abs(p_peer - p_el)
     out = {"un": d_un.max() / np.abs(un_el).max(), "r_un": r_el[np.argmax(d_un)],
+           "n_un": int(len(r_el)), "interpolated": bool(common.sum() <= 10),
            "p": d_p.max() / np.abs(p_el).max(), "s_p": s_el[np.argmax(d_p)],
            "Sigma": peer.lens.Sigma - el.summary["Sigma"],
            "p0": (peer.lens.p[0] - p_el[0]) / np.abs(p_el).max()}
@@ -147,7 +161,7 @@ def table(scene, mesh, peers, els, agree) -> str:
         ("  Python overhead / spline [s/it]", f"{p.python_s / n_p:.4f}", f"{st.get('spline', float('nan')) / n_e:.5f}"),
         ("Sigma", f"{p.lens.Sigma:.10f}", f"{e.summary['Sigma']:.10f}"),
         ("p(0) [MPa]", f"{p.lens.p[0]:.5e}", f"{e.lens['p'][0]:.5e}"),
-        ("max |u| over nodes [um]", f"{p.eye.u_max * UM:.5f}",
+        ("max of the norm of u over the nodes [um]", f"{p.eye.u_max * UM:.5f}",
          f"{e.summary['u_max'] * UM:.5f}" if "u_max" in e.summary else "-"),
         ("u_n inward centre / outward limbus / inward edge [um]",
          " / ".join(f"{x:.4f}" for x in headline(p.surface["r"], p.surface["u_n"])),
@@ -166,6 +180,7 @@ def table(scene, mesh, peers, els, agree) -> str:
         f"Mesh: {mesh.n_vertices} vertices, {len(mesh.triangles)} triangles "
         f"({'eyelens.mesh.mesh_eye' if mesh.source == 'eyelens' else 'FreeFem buildmesh (dev fallback)'}); "
         f"FreeFem P2: {p.eye.nodal.shape[0]} nodes.",
+        f"Load jump at the lens edge: {'exact (Gauss factors on the jump edge)' if peers[0].exact_jump else 'smeared by the 5-point Gauss rule'}.",
         f"Machine: {platform.machine()}, {platform.python_version()}, {len(peers)} run(s) each, best shown.",
         "",
         "| quantity | peer (FreeFem++ + scipy) | eyelens |",
@@ -174,7 +189,8 @@ def table(scene, mesh, peers, els, agree) -> str:
         "",
         "| agreement (peer vs eyelens) | value |",
         "|---|---|",
-        f"| max abs diff u_n on Gamma_out / max abs u_n | {agree['un']:.2e} (at r = {agree['r_un']:.4f} cm) |",
+        f"| max abs diff u_n on Gamma_out / max abs u_n | {agree['un']:.2e} (at r = {agree['r_un']:.4f} cm; "
+        f"{agree['n_un']} {'interpolated points' if agree['interpolated'] else 'shared vertices'}) |",
         f"| max abs diff p / max abs p | {agree['p']:.2e} (at s = {agree['s_p']:.4f} cm) |",
         f"| p(0) diff / max abs p | {agree['p0']:.2e} |",
         f"| Sigma diff | {agree['Sigma']:.2e} |",
@@ -196,6 +212,8 @@ def main(argv=None):
     ap.add_argument("--size", type=float, default=None, help="mesh.size [cm] (default: the preset's)")
     ap.add_argument("--repeat", type=int, default=1, help="runs of each side; the best time is shown")
     ap.add_argument("--stresses", action="store_true", help="let eyelens also recover stresses")
+    ap.add_argument("--naive-jump", action="store_true",
+                    help="let FreeFem's Gauss rule smear the load jump at the lens edge")
     ap.add_argument("--out", type=Path, default=BENCH / "results" / "peer_freefem.md")
     ap.add_argument("--workdir", type=Path, default=None, help="FreeFem exchange files (default: a temp dir)")
     args = ap.parse_args(argv)
@@ -219,7 +237,7 @@ def main(argv=None):
                 print(f"eyelens.solve failed: {type(exc).__name__}: {exc}", file=sys.stderr)
                 break
         for _ in range(args.repeat):
-            peers.append(solve_peer(scene, mesh, work))
+            peers.append(solve_peer(scene, mesh, work, exact_jump=not args.naive_jump))
         if not els:
             p = min(peers, key=lambda x: x.total_s)
             print(f"peer only: {p.iterations} iterations, {p.total_s:.3f} s "
