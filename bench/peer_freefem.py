@@ -21,6 +21,7 @@ never asserted in tests.
 from __future__ import annotations
 
 import argparse
+import os
 import platform
 import sys
 import tempfile
@@ -41,13 +42,15 @@ from peer.lens import Lens  # noqa: E402
 UM = 1e4  # cm -> um
 
 
-def make_scene(accuracy: str, size: float | None, stresses: bool) -> eyelens.Scene:
+def make_scene(accuracy: str, size: float | None, stresses: bool, relaxation: str | None = None) -> eyelens.Scene:
     d = {"accuracy": accuracy,
          # The peer computes no stresses, strip or VTU: neither does eyelens here, so both do the
          # same work (--stresses puts them back into eyelens's time).
          "output": {"stresses": stresses, "strip": stresses, "vtu": False, "figures": False}}
     if size is not None:
         d["mesh"] = {"size": size}
+    if relaxation is not None:
+        d["solver"] = {"relaxation": relaxation}
     return eyelens.Scene(d)
 
 
@@ -138,27 +141,33 @@ def headline(r, un):
             -un[(r >= 0.65) & (r <= 0.8)].min() * UM)
 
 
-def table(scene, mesh, peers, els, agree) -> str:
+def table(scene, mesh, peers, els, warms, agree, load) -> str:
     p = min(peers, key=lambda x: x.total_s)   # best of the repeats for timing
     e = min(els, key=lambda x: x.summary["wall_s"])
+    w = min(x.summary["wall_s"] for x in warms)
     n_p, n_e = p.iterations, e.summary["iterations"]
     st = e.summary.get("stages_s", {})
     ff_it = [x[0] for x in p.per_iteration]
-    el_fixed = sum(st.get(k, 0.0) for k in ("mesh", "assembly", "factorization"))
-    el_loop = e.summary["wall_s"] - el_fixed
+    el_setup = {k: st.get(k, 0.0) for k in ("mesh", "assembly", "factorization")}
+    el_loop = e.summary["wall_s"] - sum(el_setup.values())
+    el_other = el_loop - sum(st.get(k, 0.0) for k in ("lens", "eye_solve", "spline"))
     rows = [
         ("coupling iterations", f"{n_p}", f"{n_e}"),
         ("converged", f"{p.converged}", f"{e.summary['converged']}"),
-        ("wall time total [s]", f"{p.total_s:.3f}", f"{e.summary['wall_s']:.4f}"),
-        ("  of which setup (mesh file / mesh + assembly + factorization) [s]",
-         f"{p.setup_s:.4f}", f"{el_fixed:.4f}"),
-        ("wall time per iteration [s]", f"{p.total_s / n_p:.3f}", f"{e.summary['wall_s'] / n_e:.4f}"),
-        ("  eye: FreeFem process incl. start-up / eyelens eye solve [s/it]",
+        ("**wall time total** [s]", f"**{p.total_s:.3f}**", f"**{e.summary['wall_s']:.4f}** (cold)"),
+        ("  setup [s]: mesh file / gmsh mesh + assembly + factorization", f"{p.setup_s:.4f}",
+         f"{sum(el_setup.values()):.4f} = {el_setup['mesh']:.4f} + {el_setup['assembly']:.4f} + "
+         f"{el_setup['factorization']:.4f}"),
+        ("  coupling loop [s]", f"{p.wall_s:.3f}", f"{el_loop:.4f}"),
+        ("wall time total, mesh and factorization cached (a second scene) [s]", "-", f"{w:.4f}"),
+        ("**per iteration** (loop / iterations) [s]", f"**{p.wall_s / n_p:.3f}**", f"**{el_loop / n_e:.5f}**"),
+        ("  eye: FreeFem process incl. start-up / eyelens triangular solves [s]",
          f"{p.freefem_s / n_p:.3f} (min {min(ff_it):.3f}, max {max(ff_it):.3f})",
          f"{st.get('eye_solve', float('nan')) / n_e:.5f}"),
-        ("  eye: FreeFem clock() inside the script [s/it]", f"{p.freefem_clock_s / n_p:.3f}", "-"),
-        ("  lens [s/it]", f"{p.lens_s / n_p:.3f}", f"{st.get('lens', float('nan')) / n_e:.5f}"),
-        ("  Python overhead / spline [s/it]", f"{p.python_s / n_p:.4f}", f"{st.get('spline', float('nan')) / n_e:.5f}"),
+        ("  eye: FreeFem's clock() inside the script (CPU) [s]", f"{p.freefem_clock_s / n_p:.3f}", "-"),
+        ("  lens [s]", f"{p.lens_s / n_p:.3f}", f"{st.get('lens', float('nan')) / n_e:.5f}"),
+        ("  Python overhead (files, maps, spline, norms) / spline + once-off post-processing [s]",
+         f"{p.python_s / n_p:.4f}", f"{st.get('spline', float('nan')) / n_e:.5f} + {el_other / n_e:.5f}"),
         ("Sigma", f"{p.lens.Sigma:.10f}", f"{e.summary['Sigma']:.10f}"),
         ("p(0) [MPa]", f"{p.lens.p[0]:.5e}", f"{e.lens['p'][0]:.5e}"),
         ("max of the norm of u over the nodes [um]", f"{p.eye.u_max * UM:.5f}",
@@ -167,21 +176,29 @@ def table(scene, mesh, peers, els, agree) -> str:
          " / ".join(f"{x:.4f}" for x in headline(p.surface["r"], p.surface["u_n"])),
          " / ".join(f"{x:.4f}" for x in headline(np.asarray(e.surface["r"]), np.asarray(e.surface["u_n"])))),
     ]
-    ratio_total = p.total_s / e.summary["wall_s"]
-    ratio_it = (p.total_s / n_p) / (e.summary["wall_s"] / n_e)
-    ratio_loop = (p.wall_s / n_p) / (el_loop / n_e)
+    ratios = [
+        ("total, eyelens cold (gmsh mesh + assembly + factorization + loop)", p.total_s / e.summary["wall_s"]),
+        ("total, eyelens without mesh generation (the peer is handed the mesh)",
+         p.total_s / (e.summary["wall_s"] - el_setup["mesh"])),
+        ("total, eyelens warm (mesh and factorization cached)", p.total_s / w),
+        ("per iteration, coupling loop only", (p.wall_s / n_p) / (el_loop / n_e)),
+    ]
     lines = [
         "# Peer benchmark: the paper's pipeline (FreeFem++ + scipy) vs eyelens",
         "",
         f"Scene: baseline (average eye, average lens, tau = 100 um, E_lens = 0.1, E_eye = 0.2 MPa, "
         f"nu = 0.49), limbus `{scene['eye.limbus']}`, accuracy `{scene['accuracy']}`: mesh.size = "
         f"{scene['mesh.size']} cm, eps = {scene['solver.eps']:g}, lens grid {scene['solver.lens_grid_step']} cm, "
-        f"rtol = {scene['solver.rtol']:g}, knots {scene['solver.knot_spacing']} cm.",
+        f"rtol = {scene['solver.rtol']:g}, atol = {scene['solver.atol']:g}, knots {scene['solver.knot_spacing']} cm; "
+        f"eyelens relaxation `{scene['solver.relaxation']}`, the peer plain fixed point; no stresses on either side.",
         f"Mesh: {mesh.n_vertices} vertices, {len(mesh.triangles)} triangles "
         f"({'eyelens.mesh.mesh_eye' if mesh.source == 'eyelens' else 'FreeFem buildmesh (dev fallback)'}); "
         f"FreeFem P2: {p.eye.nodal.shape[0]} nodes.",
-        f"Load jump at the lens edge: {'exact (Gauss factors on the jump edge)' if peers[0].exact_jump else 'smeared by the 5-point Gauss rule'}.",
-        f"Machine: {platform.machine()}, {platform.python_version()}, {len(peers)} run(s) each, best shown.",
+        f"Load jump at the lens edge: "
+        f"{'exact (Gauss factors on the jump edge)' if p.exact_jump else 'smeared by the 5-point Gauss rule'}.",
+        f"Machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}, "
+        f"load average {load[0]:.1f} before / {load[1]:.1f} after; {len(peers)} alternating run(s) of "
+        f"each side, best shown.",
         "",
         "| quantity | peer (FreeFem++ + scipy) | eyelens |",
         "|---|---|---|",
@@ -194,13 +211,11 @@ def table(scene, mesh, peers, els, agree) -> str:
         f"| max abs diff p / max abs p | {agree['p']:.2e} (at s = {agree['s_p']:.4f} cm) |",
         f"| p(0) diff / max abs p | {agree['p0']:.2e} |",
         f"| Sigma diff | {agree['Sigma']:.2e} |",
-        *([f"| max abs u relative diff | {agree['u_max']:.2e} |"] if "u_max" in agree else []),
+        *([f"| max norm of u, relative diff | {agree['u_max']:.2e} |"] if "u_max" in agree else []),
         "",
         "| speed ratio peer / eyelens | value |",
         "|---|---|",
-        f"| total wall time | {ratio_total:.0f}x |",
-        f"| per iteration (totals / iterations) | {ratio_it:.0f}x |",
-        f"| per iteration, coupling loop only (setup excluded on both sides) | {ratio_loop:.0f}x |",
+        *[f"| {a} | {b:.0f}x |" for a, b in ratios],
         "",
     ]
     return "\n".join(lines)
@@ -212,6 +227,8 @@ def main(argv=None):
     ap.add_argument("--size", type=float, default=None, help="mesh.size [cm] (default: the preset's)")
     ap.add_argument("--repeat", type=int, default=1, help="runs of each side; the best time is shown")
     ap.add_argument("--stresses", action="store_true", help="let eyelens also recover stresses")
+    ap.add_argument("--relaxation", choices=("none", "fixed", "aitken"), default=None,
+                    help="eyelens's coupling relaxation (default: eyelens's own; the peer is always plain)")
     ap.add_argument("--naive-jump", action="store_true",
                     help="let FreeFem's Gauss rule smear the load jump at the lens edge")
     ap.add_argument("--out", type=Path, default=BENCH / "results" / "peer_freefem.md")
@@ -220,7 +237,7 @@ def main(argv=None):
     if find_freefem() is None:
         sys.exit("FreeFem++ not found on PATH (set $FREEFEM)")
 
-    scene = make_scene(args.accuracy, args.size, args.stresses)
+    scene = make_scene(args.accuracy, args.size, args.stresses, args.relaxation)
     mesh = eyelens_mesh(scene)
     with tempfile.TemporaryDirectory(prefix="peer_freefem_") as tmp:
         work = args.workdir or Path(tmp)
@@ -229,15 +246,16 @@ def main(argv=None):
                   file=sys.stderr)
             mesh = ffmesh.dev_mesh(shapes.Surface(scene.eye_shape()), work, size=scene["mesh.size"],
                                    lens_zone=scene["mesh.lens_zone"])
-        els, peers = [], []
-        for _ in range(args.repeat):
+        els, warms, peers = [], [], []
+        load0 = os.getloadavg()[0]
+        for _ in range(args.repeat):  # alternate, so that machine load hits both sides alike
             try:
                 els.append(solve_eyelens(scene))
+                warms.append(eyelens.solve(scene))  # caches now hold the mesh and factorization
             except Exception as exc:  # the solver API may still be incomplete on this branch
                 print(f"eyelens.solve failed: {type(exc).__name__}: {exc}", file=sys.stderr)
-                break
-        for _ in range(args.repeat):
             peers.append(solve_peer(scene, mesh, work, exact_jump=not args.naive_jump))
+        load = (load0, os.getloadavg()[0])
         if not els:
             p = min(peers, key=lambda x: x.total_s)
             print(f"peer only: {p.iterations} iterations, {p.total_s:.3f} s "
@@ -246,7 +264,7 @@ def main(argv=None):
                   + " / ".join(f"{x:.4f}" for x in headline(p.surface["r"], p.surface["u_n"])) + " um")
             return 1
     agree = agreement(min(peers, key=lambda x: x.total_s), els[0])
-    text = table(scene, mesh, peers, els, agree)
+    text = table(scene, mesh, peers, els, warms, agree, load)
     print(text)
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(text)
