@@ -193,3 +193,21 @@ def test_jump_factors_integrate_the_loaded_part_exactly(surface, tmp_path):
     pts = np.array([q[:2] for q in jump])
     assert np.allclose(pts, A[k] + t[:, None] * (B[k] - A[k]), atol=1e-15)
     assert eye_.jump_factors(A[k, 0]) == []  # r_cut on a vertex: nothing to correct
+
+
+@needs_freefem
+def test_peer_and_eyelens_agree_on_a_coarse_mesh(tmp_path):
+    import eyelens
+    import peer_freefem as pf
+
+    scene = pf.make_scene("fast", 0.02, stresses=False)
+    el = eyelens.solve(scene)
+    peer = pf.solve_peer(scene, pf.eyelens_mesh(scene), tmp_path)
+    a = pf.agreement(peer, el)
+    assert not a["interpolated"]  # compared at the shared mesh vertices
+    # Same mesh, same model: they differ by straight-sided (FreeFem) vs curved (eyelens) P2
+    # boundaries, a difference that falls as h^2 (measured 4e-4 at 0.02 cm, 1e-4 at 0.01 cm),
+    # plus the coupling tolerance eps = 1e-5 of the fast preset on each side.
+    assert a["un"] < 1e-3
+    assert a["p"] < 1e-4
+    assert abs(a["Sigma"]) < 1e-6  # Sigma moves by ~2e-5 from rigid to coupled (NOTES 5.5)
