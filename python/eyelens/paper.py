@@ -11,6 +11,7 @@ with ``eye.limbus = "paper"`` (scenes/paper/*.toml); the baseline also runs in C
 from __future__ import annotations
 
 import csv
+import multiprocessing
 import math
 import time
 from concurrent.futures import ProcessPoolExecutor
@@ -393,7 +394,8 @@ def run(out="out/paper", only=None, workers: int = 2, log=print) -> list[Row]:
     names = [n for n in SCENARIOS if not only or n in only]
     rows: dict[str, list[Row]] = {}
     t0 = time.perf_counter()
-    with ProcessPoolExecutor(max_workers=max(1, workers)) as ex:
+    # spawn, not fork: a forked child inherits locks held by the parent's threads (gmsh, BLAS)
+    with ProcessPoolExecutor(max_workers=max(1, workers), mp_context=multiprocessing.get_context("spawn")) as ex:
         for name, rs, figs, dt in ex.map(_run_one, names, [str(out)] * len(names)):
             rows[name] = [Row(**r) for r in rs]
             log(f"  {name:<14s} {dt:6.1f} s  {len(rs)} statements, figures: {', '.join(Path(f).name for f in figs)}")
