@@ -6,4 +6,16 @@ neither selects a GUI backend nor touches pyplot's global state.
 
 * :mod:`eyelens.plots.geometry`: ocular surfaces and lenses, thickness profile, mesh,
   heterogeneous Young's modulus.
+* :mod:`eyelens.plots.results`: the paper's Figures "standard" and "stresses" of one result.
+* :mod:`eyelens.plots.paper`: the paper's parameter studies (material, thickness, shapes, mesh).
 """
+from pathlib import Path
+
+
+def save(fig, path, dpi: int = 120) -> Path:
+    """Lay out and write ``fig`` (a ``matplotlib.figure.Figure``) to ``path``; return the path."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.tight_layout()
+    fig.savefig(path, dpi=dpi)
+    return path

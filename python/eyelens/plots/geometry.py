@@ -13,6 +13,7 @@ from matplotlib.colors import LogNorm
 from matplotlib.figure import Figure
 from matplotlib.tri import Triangulation
 
+from . import save
 from ..geometry import EYE_PRESETS, LENS_PRESETS, Thickness, eye, lens
 
 UM = 1e-4  # um -> cm
@@ -22,10 +23,7 @@ _EYE_LABELS = {"flat_cornea": "flat cornea", "average": "average cornea",
 
 
 def _save(fig: Figure, path) -> Path:
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=150)
-    return path
+    return save(fig, path, dpi=150)
 
 
 def eye_geometry_figure(path, eyes=None, lenses=None, base_eye=None, shift=0.1,

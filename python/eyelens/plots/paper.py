@@ -5,19 +5,12 @@ from __future__ import annotations
 from pathlib import Path
 
 import matplotlib
+import numpy as np
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+from . import save
 
 UM = 1e4
-
-
-def _save(fig, path) -> Path:
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return Path(path)
 
 
 def _strip_avg(result, depth=0.02):
@@ -28,8 +21,9 @@ def _strip_avg(result, depth=0.02):
 
 def material_figure(res, ratio, rel_p, rel_s, r_strip, path) -> Path:
     """A: u_n on Gamma_out per E; B: rel_p; C: rel_S_eff averaged over the 0.02 cm strip."""
-    fig, axes = plt.subplots(1, 3, figsize=(16, 4.8))
-    cmap = plt.get_cmap("viridis")
+    fig = Figure(figsize=(16, 4.8))
+    axes = fig.subplots(1, 3)
+    cmap = matplotlib.colormaps["viridis"]
     for i, E in enumerate(res):
         c = cmap(i / max(1, len(res) - 1))
         lab = f"E = {ratio[E]:g}"
@@ -44,12 +38,13 @@ def material_figure(res, ratio, rel_p, rel_s, r_strip, path) -> Path:
     for a in axes:
         a.axhline(0, color="0.7", lw=0.6)
     axes[0].legend(fontsize=8)
-    return _save(fig, path)
+    return save(fig, path)
 
 
 def thickness_figure(const, vary, path) -> Path:
     """A: u_n, B: p, C: S_eff (0.02 cm strip average), constant (solid) vs varying (dashed)."""
-    fig, axes = plt.subplots(1, 3, figsize=(16, 4.8))
+    fig = Figure(figsize=(16, 4.8))
+    axes = fig.subplots(1, 3)
     for res, style, lab in ((const, "-", r"constant $\tau$ = 100 µm"), (vary, "--", r"varying $\tau(r)$")):
         axes[0].plot(res.surface["r"], res.surface["u_n"] * UM, "k" + style, label=lab)
         axes[1].plot(res.lens["s"], res.lens["p"], "k" + style, label=lab)
@@ -60,13 +55,14 @@ def thickness_figure(const, vary, path) -> Path:
     axes[2].set(xlim=(0, 1.0), xlabel="eye reference r [cm]", ylabel=r"$S_{eff}$ [MPa]",
                 title="C  effective stress, 0.02 cm strip average")
     axes[0].legend()
-    return _save(fig, path)
+    return save(fig, path)
 
 
 def shapes_figure(res, eyes, lenses, path) -> Path:
     """Rows: eyes; columns: eta_r, p, u_n, S_eff (strip average); one line per lens."""
     styles = dict(zip(lenses, ("-", "--", ":")))
-    fig, axes = plt.subplots(len(eyes), 4, figsize=(18, 3.4 * len(eyes)), squeeze=False)
+    fig = Figure(figsize=(18, 3.4 * len(eyes)))
+    axes = fig.subplots(len(eyes), 4, squeeze=False)
     for i, e in enumerate(eyes):
         for l in lenses:
             r = res[(e, l)]
@@ -87,7 +83,7 @@ def shapes_figure(res, eyes, lenses, path) -> Path:
         axes[0, j].set_title(t)
         axes[-1, j].set_xlabel("r [cm]")
     axes[0, 0].legend(fontsize=8)
-    return _save(fig, path)
+    return save(fig, path)
 
 
 def mesh_study_figure(res, err, path_a, path_profiles) -> tuple[Path, Path]:
@@ -96,18 +92,20 @@ def mesh_study_figure(res, err, path_a, path_profiles) -> tuple[Path, Path]:
     edge = [res[h].summary.get("max_edge_length", h) for h in sizes]
     e = [err[h] * UM for h in sizes]
     nv = [res[h].summary["n_vertices"] for h in sizes]
-    fig, ax = plt.subplots(figsize=(6.5, 4.8))
+    fig = Figure(figsize=(6.5, 4.8))
+    ax = fig.subplots()
     ax.loglog(edge[:-1], e[:-1], "ko-")
     for x, y, n in zip(edge[:-1], e[:-1], nv[:-1]):
         ax.annotate(f"{n}", (x, y), textcoords="offset points", xytext=(4, 4), fontsize=8)
     ax.set(xlabel="maximum edge length [cm]", ylabel=r"max $|\,\|u\| - \|u\|_{finest}|$ on $\Gamma_{out}$ [µm]",
            title=f"A  mesh refinement (finest: {nv[-1]} vertices)")
-    _save(fig, path_a)
-    fig, ax = plt.subplots(figsize=(7, 4.8))
+    save(fig, path_a)
+    fig = Figure(figsize=(7, 4.8))
+    ax = fig.subplots()
     for h, n in zip(sizes, nv):
         s = res[h].surface
         ax.plot(s["r"], s["u_abs"] * UM, label=f"{n} vertices")
     ax.set(xlim=(0, 1.0), xlabel="eye reference r [cm]", ylabel=r"$\|u\|$ on $\Gamma_{out}$ [µm]",
            title="|u| on the ocular surface for every mesh")
     ax.legend(fontsize=8)
-    return Path(path_a), _save(fig, path_profiles)
+    return Path(path_a), save(fig, path_profiles)

@@ -6,12 +6,11 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
+import matplotlib.tri as mtri
+import numpy as np
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import matplotlib.tri as mtri  # noqa: E402
-import numpy as np  # noqa: E402
+from . import save
 
 UM = 1e4  # cm -> um
 
@@ -35,7 +34,7 @@ def _contour(ax, tri, values, title, unit, vlim=None, cmap="RdBu_r"):
     ax.set_title(title, fontsize=10)
     ax.set_xlabel("r [cm]")
     ax.set_ylabel("z [cm]")
-    plt.colorbar(cs, ax=ax, shrink=0.8, label=unit, format="%.2g")
+    ax.figure.colorbar(cs, ax=ax, shrink=0.8, label=unit, format="%.2g")
 
 
 def _panel_label(ax, letter):
@@ -46,7 +45,8 @@ def standard_figure(result, path) -> Path:
     """Figure "standard": A lens displacements, B suction pressure, C ocular surface
     displacements, D-F u_r, u_z, u_n in the eye with their zero level curves."""
     L, S, F = result.lens, result.surface, result.fields
-    fig, axes = plt.subplots(2, 3, figsize=(15, 8.5))
+    fig = Figure(figsize=(15, 8.5))
+    axes = fig.subplots(2, 3)
     ax = axes[0, 0]
     for key, style, label in (("eta_r", "-", r"$\eta_r$"), ("eta_z", "--", r"$\eta_z$"),
                               ("eta_n", ":", r"$\eta_n$"), ("eta_abs", "-.", r"$\|\eta\|$")):
@@ -77,11 +77,7 @@ def standard_figure(result, path) -> Path:
             a.set_visible(False)
     for a, letter in zip(axes.flat, "ABCDEF"):
         _panel_label(a, letter)
-    fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save(fig, path, dpi=110)
 
 
 def _strip_panel(ax, strip, key, title, cmap):
@@ -92,14 +88,15 @@ def _strip_panel(ax, strip, key, title, cmap):
     pc = ax.pcolormesh(r, -d, v.T, shading="auto", cmap=cmap,
                        vmin=-lim if sym else 0.0, vmax=lim)
     ax.set(xlabel="eye reference r [cm]", ylabel="depth along the inward normal [cm]", title=title)
-    plt.colorbar(pc, ax=ax, label="MPa", format="%.2g")
+    ax.figure.colorbar(pc, ax=ax, label="MPa", format="%.2g")
 
 
 def stresses_figure(result, path) -> Path:
     """Figure "stresses": A-D S_rr, S_zz, S_tt (hoop), S_rz with a common colour range;
     E tangential stress t.S.n and F effective stress in the 0.05 cm strip under Gamma_out."""
     F, strip = result.fields, result.strip
-    fig, axes = plt.subplots(3, 2, figsize=(12, 13))
+    fig = Figure(figsize=(12, 13))
+    axes = fig.subplots(3, 2)
     if "S" in F:
         tri = triangulation(F)
         lim = float(np.nanmax(np.abs(F["S"])))
@@ -111,11 +108,7 @@ def stresses_figure(result, path) -> Path:
         _strip_panel(axes[2, 1], strip, "S_eff", r"$S_{eff}$ in the strip", "viridis")
     for a, letter in zip(axes.flat, "ABCDEF"):
         _panel_label(a, letter)
-    fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save(fig, path, dpi=110)
 
 
 def write_run_figures(result, folder) -> list[Path]:
