@@ -16,6 +16,7 @@ def save(fig, path, dpi: int = 120) -> Path:
     """Lay out and write ``fig`` (a ``matplotlib.figure.Figure``) to ``path``; return the path."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.tight_layout()
+    if fig.get_layout_engine() is None:  # figures built with a layout engine keep theirs
+        fig.tight_layout()
     fig.savefig(path, dpi=dpi)
     return path
