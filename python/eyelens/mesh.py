@@ -286,7 +286,7 @@ def _surface_size_at(r, eye, s: _Sizes):
 # -- gmsh ------------------------------------------------------------------------------------------
 def mesh_eye(eye: EyeShape, size: float | None = DEFAULT_SIZE, *, surface_size: float | None = None,
              interior_size: float | None = None, lens_zone: float = 0.8, growth: float = 1.25,
-             breakpoints=()) -> Mesh:
+             breakpoints=(), curved: bool = True) -> Mesh:
     """Mesh the ocular domain of ``eye`` with 6-node triangles whose curved edges follow h.
 
     Parameters
@@ -307,6 +307,11 @@ def mesh_eye(eye: EyeShape, size: float | None = DEFAULT_SIZE, *, surface_size: 
     breakpoints : sequence of float
         Extra radii in (0, R_eye) at which Gamma_out gets a mesh vertex (r_cornea, r_sclera
         and lens_zone always get one).
+    curved : bool
+        True: isoparametric elements, the mid node of each Gamma_out edge on h (the boundary
+        is exact to ~1e-8 cm). False: straight-sided P2 elements, every mid node at its chord
+        midpoint (the boundary is the polygon through the vertices, which lie on h; its
+        distance from h is about size^2 * curvature / 8).
 
     Returns
     -------
@@ -327,6 +332,8 @@ def mesh_eye(eye: EyeShape, size: float | None = DEFAULT_SIZE, *, surface_size: 
     """
     if not isinstance(eye, EyeShape):
         raise ParameterError(f"eye: expected an EyeShape, got {type(eye).__name__}")
+    if not isinstance(curved, (bool, np.bool_)):
+        raise ParameterError(f"mesh.curved = {curved!r}: expected true or false")
     s = _check_sizes(eye, size, surface_size, interior_size, lens_zone, growth, tuple(breakpoints))
     n_est = _estimate_vertices(eye, s)
     if n_est > MAX_VERTICES:
@@ -336,14 +343,14 @@ def mesh_eye(eye: EyeShape, size: float | None = DEFAULT_SIZE, *, surface_size: 
     pieces = _pieces(eye, s.lens_zone, tuple(breakpoints))
     with _GMSH_LOCK:
         raw = _run_gmsh(eye, pieces, s)
-    return _assemble(eye, pieces, raw, _meta(eye, s, pieces))
+    return _assemble(eye, pieces, raw, _meta(eye, s, pieces, bool(curved)))
 
 
-def _meta(eye, s: _Sizes, pieces) -> dict:
+def _meta(eye, s: _Sizes, pieces, curved: bool) -> dict:
     return {"eye": {k: getattr(eye, k) for k in
                     ("K_c", "e2", "R_s", "R_eye", "r_cornea", "r_sclera", "sag", "sag_chord", "limbus")},
             "size": s.size, "surface_size": s.surface_size, "interior_size": s.interior_size,
-            "growth": s.growth, "lens_zone": s.lens_zone,
+            "growth": s.growth, "lens_zone": s.lens_zone, "curved": curved,
             "surface_breaks": [p.r0 for p in pieces[1:]]}
 
 
@@ -496,6 +503,11 @@ def _assemble(eye: EyeShape, pieces, raw, meta: dict) -> Mesh:
             raise RuntimeError("gmsh: a node on Gamma_out belongs to no triangle")
         points[e.ravel()] = surf.project(points[e.ravel()], p)
         edges.append(e)
+    if not meta["curved"]:
+        # Also the interior mids: gmsh put them halfway between the corners before the surface
+        # corners moved (by the spline error), so they would sit ~1e-11 cm off their chords.
+        for a, b, m in ((0, 1, 3), (1, 2, 4), (2, 0, 5)):
+            points[tri[:, m]] = 0.5 * (points[tri[:, a]] + points[tri[:, b]])
     edges = _order_surface(points, np.concatenate(edges))
     tri = _orient(points, tri)
     _check_valid(points, tri, meta["size"])

@@ -22,7 +22,7 @@ from .scene import Scene
 class Stages:
     """Wall time per stage; stages that did not run stay at zero."""
 
-    NAMES = ("mesh", "assembly", "factorization", "lens", "eye_solve", "spline", "stresses", "strip")
+    NAMES = ("mesh", "assembly", "factorization", "lens", "eye_solve", "spline", "stresses", "strip", "output")
 
     def __init__(self):
         self.t = {k: 0.0 for k in self.NAMES}
@@ -69,27 +69,43 @@ def coupling_options(scene: Scene):
 
 
 # -- caches: a mesh and a factorization per content, reused by every scene that shares them --
+MESH_KEYS = ("mesh.size", "mesh.surface_size", "mesh.interior_size", "mesh.lens_zone", "mesh.growth",
+             "mesh.curved")
+
+
+def mesh_key(scene: Scene) -> tuple:
+    """Everything the mesh depends on (the key of the mesh cache)."""
+    return (scene.eye_shape(),) + tuple(scene[k] for k in MESH_KEYS)
+
+
+def eye_model_key(scene: Scene) -> tuple:
+    """Everything the factorized eye depends on; E_eye of a homogeneous eye is not part of it."""
+    return mesh_key(scene) + (scene["eye.nu"], scene["mesh.quadrature_degree"], _modulus_key(scene))
+
+
 @lru_cache(maxsize=8)
-def _mesh(eye_shape, size, interior_size, lens_zone):
+def _mesh(eye_shape, size, surface_size, interior_size, lens_zone, growth, curved):
     from .mesh import mesh_eye
 
-    return mesh_eye(eye_shape, size=size, interior_size=interior_size, lens_zone=lens_zone)
+    return mesh_eye(eye_shape, size=size, surface_size=surface_size, interior_size=interior_size,
+                    lens_zone=lens_zone, growth=growth, curved=curved)
 
 
 @lru_cache(maxsize=8)
-def _eye_model(eye_shape, size, interior_size, lens_zone, nu, modulus_key):
+def _eye_model(*key):
     """The factorized eye. Homogeneous eyes share one unit-modulus factorization (modulus_key
     is None); the heterogeneous field is part of the key."""
     from .eye import Eye
 
-    mesh = _mesh(eye_shape, size, interior_size, lens_zone)
+    nu, quadrature_degree, modulus_key = key[-3:]
+    mesh = _mesh(*key[:-3])
     E = 1.0
     if modulus_key is not None:
         from .modulus import HeterogeneousModulus
 
         E_cornea, ratio, E_cent = modulus_key
-        E = HeterogeneousModulus(eye_shape, E_cornea=E_cornea, E_sclera_ratio=ratio, E_cent=E_cent)
-    model = Eye(mesh, nu=nu, E=E)
+        E = HeterogeneousModulus(key[0], E_cornea=E_cornea, E_sclera_ratio=ratio, E_cent=E_cent)
+    model = Eye(mesh, nu=nu, E=E, quadrature_degree=quadrature_degree)
     model.solve(np.zeros(2 * model.n_nodes))  # factorize now, so the timing is attributed here
     return model
 
@@ -135,12 +151,11 @@ def solve(scene=None, *, progress=None) -> Result:
                    **post.summary_numbers(lens, {}, {}), "n_vertices": 0, "n_dofs": 0}
         return _finish(scene, st, summary, lens=lens)
 
-    mesh_key = (eye_shape, scene["mesh.size"], scene["mesh.interior_size"], scene["mesh.lens_zone"])
     with st("mesh"):
-        mesh = _mesh(*mesh_key)
-    cached = _eye_model.cache_info().currsize
-    model = _eye_model(*mesh_key, scene["eye.nu"], _modulus_key(scene))
-    if _eye_model.cache_info().currsize > cached:  # built now, not reused
+        mesh = _mesh(*mesh_key(scene))
+    misses = _eye_model.cache_info().misses
+    model = _eye_model(*eye_model_key(scene))
+    if _eye_model.cache_info().misses > misses:  # built now, not reused
         st.t["assembly"] += model.timings["assembly"]
         st.t["factorization"] += model.timings["analysis"] + model.timings["factorization"]
     if not scene.heterogeneous:
@@ -151,12 +166,15 @@ def solve(scene=None, *, progress=None) -> Result:
     st.t["eye_solve"] += sol.eye_seconds
     st.t["spline"] += sol.spline_seconds
 
-    lens = lens_dict(sol.lens)
-    u = np.asarray(sol.u)
-    prof = model.surface_profile(u, eye_shape)
-    surface = {"r": prof["r"], "u_r": prof["u_r"], "u_z": prof["u_z"], "u_n": prof["u_n"], "u_abs": prof["norm"]}
-    fields = {"points": mesh.points, "triangles": mesh.triangles, "u": u,
-              "u_n": post.interior_normal_displacement(mesh.points, u, eye_shape)}
+    with st("output"):
+        lens = lens_dict(sol.lens)
+        u = np.asarray(sol.u)
+        prof = model.surface_profile(u, eye_shape)
+        surface = {"r": prof["r"], "u_r": prof["u_r"], "u_z": prof["u_z"], "u_n": prof["u_n"],
+                   "u_abs": prof["norm"]}
+        fields = {"points": mesh.points, "triangles": mesh.triangles, "u": u}
+        if scene["output.fields"]:
+            fields["u_n"] = post.interior_normal_displacement(mesh.points, u, eye_shape)
     strip = {}
     if scene["output.stresses"]:
         with st("stresses"):
@@ -164,11 +182,12 @@ def solve(scene=None, *, progress=None) -> Result:
         fields.update(S=S, S_eff=S_eff)
         if scene["output.strip"]:
             with st("strip"):
-                strip = _strip(model, u, eye_shape, S)
-    summary = {"converged": sol.converged, "iterations": sol.iterations, "stop_reason": sol.stop_reason,
-               **post.summary_numbers(lens, surface, fields),
-               "n_vertices": int(mesh.n_vertices), "n_dofs": int(model.n_dofs),
-               "max_edge_length": float(mesh.max_edge_length)}
+                strip = _strip(model, u, eye_shape, S, scene["output.strip_step"])
+    with st("output"):
+        summary = {"converged": sol.converged, "iterations": sol.iterations, "stop_reason": sol.stop_reason,
+                   **post.summary_numbers(lens, surface, fields),
+                   "n_vertices": int(mesh.n_vertices), "n_dofs": int(model.n_dofs),
+                   "max_edge_length": float(mesh.max_edge_length)}
     history = {"du": np.asarray(sol.du), "dp": np.asarray(sol.dp), "omega": np.asarray(sol.omega)}
     if not scene["output.fields"]:
         fields = {}
@@ -176,12 +195,18 @@ def solve(scene=None, *, progress=None) -> Result:
                    history=history)
 
 
-STRIP_R = np.linspace(0.0, 1.0, 401)      # foot points of the strip [cm] (covers the lens zone)
+STRIP_R_MAX = 1.0                         # foot points of the strip up to here [cm] (covers the lens zone)
 STRIP_D = np.linspace(0.0, 0.05, 26)      # depths, 0.002 cm apart: 0.02 cm is a grid depth
 
 
-def _strip(model, u, eye_shape, S) -> dict:
-    st = model.strip(u, eye_shape, STRIP_D, STRIP_R[STRIP_R <= eye_shape.R_eye], S=S)
+def strip_radii(step: float, R_eye: float) -> np.ndarray:
+    """Foot points 0, step, ... of the strip, up to min(1 cm, R_eye) (the end included)."""
+    r_max = min(STRIP_R_MAX, R_eye)
+    return np.linspace(0.0, r_max, max(int(round(r_max / step)), 1) + 1)
+
+
+def _strip(model, u, eye_shape, S, step) -> dict:
+    st = model.strip(u, eye_shape, STRIP_D, strip_radii(step, eye_shape.R_eye), S=S)
     return {"r": st["r"], "d": st["depths"], "S_tn": st["S_tn"], "S_tt": st["S_tt"], "S_eff": st["S_eff"],
             "S_eff_avg": st["S_eff_avg"]}
 

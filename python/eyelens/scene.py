@@ -57,6 +57,21 @@ def _choice(*allowed):
     return f
 
 
+def _opt_choice(*allowed):
+    """None (take the preset) or one of ``allowed`` (integers stay integers: 6.0 is refused)."""
+    def f(k, v):
+        if v is None:
+            return None
+        if isinstance(v, bool) or type(v) not in {type(x) for x in allowed} or v not in allowed:
+            raise ParameterError(f"{k} = {v!r}: allowed values are {allowed}")
+        return v
+    return f
+
+
+def _opt_bool(k, v):
+    return None if v is None else _bool(k, v)
+
+
 def _bool(k, v):
     if not isinstance(v, bool):
         raise ParameterError(f"{k} = {v!r}: expected true or false")
@@ -113,8 +128,12 @@ KEYS = [
     Key("lens.thickness.tau_um", None, "um", "tabulated profile: thicknesses at lens.thickness.r", _num_list),
     # -- mesh --------------------------------------------------------------------------------
     Key("mesh.size", None, "cm", "element size on the ocular surface under the lens (default from accuracy)", _opt_num(2e-4, 0.2)),
-    Key("mesh.interior_size", None, "cm", "element size deep inside the eye (default from the mesher)", _opt_num(1e-3, 1.0)),
+    Key("mesh.surface_size", None, "cm", "element size on the ocular surface at R_eye, reached by a linear ramp from mesh.lens_zone (default 7.5 mesh.size, at most 0.1)", _opt_num(2e-4, 0.5)),
+    Key("mesh.interior_size", None, "cm", "element size deep inside the eye (default 25 mesh.size, at most 0.25)", _opt_num(1e-3, 1.0)),
+    Key("mesh.growth", 1.25, "-", "ratio of the sizes of successive element layers inward from the surface", _num(1.02, 2.0)),
     Key("mesh.lens_zone", 0.8, "cm", "radius up to which the surface is refined", _num(0.1, 20.0)),
+    Key("mesh.curved", None, "-", "true: isoparametric P2 elements whose surface edges follow h; false: straight-sided P2 (mid nodes at chord midpoints; default from accuracy)", _opt_bool),
+    Key("mesh.quadrature_degree", None, "-", "degree of the triangle quadrature of the eye's stiffness: 4, 5, 6 or 8 (default from accuracy)", _opt_choice(4, 5, 6, 8)),
     # -- solver ------------------------------------------------------------------------------
     Key("solver.eps", None, "-", "coupling tolerance on the relative changes of u and p (paper 1e-6; default from accuracy)", _opt_num(1e-14, 1e-1)),
     Key("solver.max_iterations", 100, "-", "maximum coupling iterations", _int(1, 10000)),
@@ -127,6 +146,7 @@ KEYS = [
     # -- outputs -----------------------------------------------------------------------------
     Key("output.stresses", True, "-", "recover stresses in the eye", _bool),
     Key("output.strip", True, "-", "stresses in the 0.05 cm surface strip (needs output.stresses)", _bool),
+    Key("output.strip_step", 0.0025, "cm", "spacing of the strip's foot points in r (its depths are 0.002 cm apart)", _num(1e-4, 0.05)),
     Key("output.fields", True, "-", "keep the fields on the mesh in the result (NPZ)", _bool),
     Key("output.vtu", True, "-", "write a VTU of the fields for ParaView (needs output.fields)", _bool),
     Key("output.figures", True, "-", "draw the paper's figures \"standard\" and \"stresses\" when saving", _bool),
@@ -135,9 +155,12 @@ KEYS_BY_NAME = {k.name: k for k in KEYS}
 
 # Values that the accuracy presets give to keys left unset (measured in bench/speed_accuracy.py).
 PRESETS = {
-    "fast": {"mesh.size": 0.012, "solver.eps": 1e-5, "solver.rtol": 1e-7, "solver.atol": 1e-13, "solver.lens_grid_step": 0.002},
-    "balanced": {"mesh.size": 0.004, "solver.eps": 1e-6, "solver.rtol": 1e-10, "solver.atol": 1e-16, "solver.lens_grid_step": 0.001},
-    "accurate": {"mesh.size": 0.002, "solver.eps": 1e-9, "solver.rtol": 1e-12, "solver.atol": 1e-17, "solver.lens_grid_step": 0.0005},
+    "fast": {"mesh.size": 0.012, "mesh.curved": True, "mesh.quadrature_degree": 6, "solver.eps": 1e-5,
+             "solver.rtol": 1e-7, "solver.atol": 1e-13, "solver.lens_grid_step": 0.002},
+    "balanced": {"mesh.size": 0.004, "mesh.curved": True, "mesh.quadrature_degree": 6, "solver.eps": 1e-6,
+                 "solver.rtol": 1e-10, "solver.atol": 1e-16, "solver.lens_grid_step": 0.001},
+    "accurate": {"mesh.size": 0.002, "mesh.curved": True, "mesh.quadrature_degree": 6, "solver.eps": 1e-9,
+                 "solver.rtol": 1e-12, "solver.atol": 1e-17, "solver.lens_grid_step": 0.0005},
 }
 
 
@@ -280,6 +303,10 @@ def scenes_dir() -> Path:
     raise FileNotFoundError("eyelens scene files not found (expected scenes/ beside the package)")
 
 
+def _fmt(v) -> str:
+    return str(v).lower() if isinstance(v, bool) else f"{v:g}"
+
+
 def reference_markdown() -> str:
     """The scene-key reference (docs/scene.md is this text; a test keeps them equal)."""
     lines = ["# Scene keys", "",
@@ -290,7 +317,7 @@ def reference_markdown() -> str:
     for k in KEYS:
         d = k.default
         if d is None and k.name in PRESETS["balanced"]:
-            d = "preset: " + " / ".join(f"{PRESETS[a][k.name]:g}" for a in ACCURACY)
+            d = "preset: " + " / ".join(_fmt(PRESETS[a][k.name]) for a in ACCURACY)
         lines.append(f"| `{k.name}` | {d if d is not None else '—'} | {k.unit} | {k.doc} |")
     lines += ["", "Presets (fast / balanced / accurate) fill `" + "`, `".join(PRESETS["balanced"]) + "`."]
     return "\n".join(lines) + "\n"
