@@ -9,7 +9,7 @@ After ``setOrder(2)`` every node on Gamma_out, corner or mid-edge, is moved onto
 vertically where Gamma_out is a graph of moderate slope (cornea, limbus), radially about the
 scleral centre on the sclera, where the average sclera turns vertical at R_eye (and the flat
 sclera meets the bottom in a 16 degree wedge). The moves are of the size of the spline error
-(at most ~1e-8 cm), far below any element size, and every curved element's Jacobian is checked
+(at most ~1e-6 of the element size), and every curved element's Jacobian is checked
 afterwards.
 
 Element size (NOTES.md S13): ``size`` on Gamma_out for r <= lens_zone, growing linearly along
@@ -37,7 +37,8 @@ INTERIOR_RATIO = 25.0    # interior_size / size
 SURFACE_CAP = 0.1        # cm; caps keep the coarsest meshes resolving the domain (~1.2 cm)
 INTERIOR_CAP = 0.25
 MAX_VERTICES = 2_000_000
-_SPLINE_SPACING = 0.00025  # cm between spline control points (see _build_geometry)
+_SPLINE_SPACING = 0.00025  # cm between spline control points at size <= 0.004 (see _build_geometry)
+_SPLINE_POINTS_PER_EDGE = 16  # coarser meshes: size / 16 apart, at most 0.002 cm
 
 _GMSH_LOCK = threading.Lock()  # gmsh holds global state
 
@@ -363,7 +364,7 @@ def _run_gmsh(eye: EyeShape, pieces, s: _Sizes) -> dict:
     try:
         gmsh.model.add("eyelens_omega")
         _set_options(gmsh)
-        curves = _build_geometry(gmsh, eye, pieces)
+        curves = _build_geometry(gmsh, eye, pieces, s.size)
         _size_field(gmsh, eye, curves, pieces, s)
         gmsh.model.mesh.generate(2)
         gmsh.model.mesh.setOrder(2)
@@ -393,12 +394,24 @@ def _set_options(gmsh):
     opt("Mesh.LcIntegrationPrecision", 1e-5)
 
 
-def _build_geometry(gmsh, eye, pieces) -> dict:
+def spline_spacing(size: float) -> float:
+    """Control-point spacing of the Gamma_out splines [cm] for the surface element size ``size``.
+
+    The nodes are projected onto the exact h afterwards, so the spline only has to be accurate
+    on the scale of an element: at most size / 16 (a spline error <~ 1e-5 size at the limbus),
+    never coarser than 0.002 cm nor finer than 0.00025 cm. Coarse meshes would otherwise spend
+    half their meshing time creating thousands of gmsh points.
+    """
+    return min(max(_SPLINE_SPACING, size / _SPLINE_POINTS_PER_EDGE), 0.002)
+
+
+def _build_geometry(gmsh, eye, pieces, size) -> dict:
     """Counter-clockwise loop: axis downward, bottom rightward, Gamma_out right to left.
 
     Each piece of Gamma_out is a Catmull-Rom spline (built-in kernel) through points of h
-    _SPLINE_SPACING apart. Its error is largest in the end segments, ~0.6 Delta^2 kappa
-    (4e-8 cm here); elsewhere it is ~1e-11 cm. An OpenCASCADE spline with exact tangents is
+    Delta = spline_spacing(size) apart. Its error is largest in the end segments, ~0.6 Delta^2
+    kappa (measured node moves onto h: <= 2e-10 cm at size 0.004, <= 5e-8 cm = 1e-6 size at
+    size 0.03 and 0.05, over every eye preset). An OpenCASCADE spline with exact tangents is
     more accurate with fewer points but made the 2-D meshing 4-60 times slower.
     """
     geo = gmsh.model.geo
@@ -412,7 +425,7 @@ def _build_geometry(gmsh, eye, pieces) -> dict:
 
     out = []
     for p in pieces:
-        pts = surf.sample(p, _SPLINE_SPACING)
+        pts = surf.sample(p, spline_spacing(size))
         inner = [geo.addPoint(x, y, 0.0) for x, y in pts[1:-1]]
         out.append(geo.addSpline([point(*pts[0])] + inner + [point(*pts[-1])]))
     apex = point(0.0, float(surf.h(0.0)))

@@ -1,0 +1,318 @@
+"""Speed against accuracy: the error of the headline outputs versus wall time, per setting.
+
+Run:  PYTHONPATH=python MPLBACKEND=Agg python bench/speed_accuracy.py [--repeat 3] [--scenes baseline ...]
+
+Scenes: (a) the baseline, (b) a stiff lens (E_lens = 10 MPa, E = 50) and (c) the heterogeneous
+eye. For each, a reference is solved at a much finer mesh with tight solver settings (REFERENCE),
+at three mesh sizes h, 2h, 4h; the observed order p of the differences gives a Richardson
+estimate of the reference's own error, |f_h - f_2h| / (2^p - 1) (p clipped to [1, 4]).
+
+Every setting is a set of scene keys applied on top of the ``balanced`` preset: one knob at a
+time, then combinations and the three presets. Its errors against the reference:
+  u_n  max |u_n - u_n,ref| / max |u_n,ref| over the Gamma_out nodes with r <= 1 cm (beyond, the
+       average sclera turns vertical and r stops being a coordinate); the reference is
+       interpolated piecewise quadratically along its surface edges, as the P2 trace is;
+  p    max |p - p_ref| / max |p_ref| on the run's lens grid (reference: cubic spline on its
+       0.00025 cm grid);
+  Sigma  |Sigma - Sigma_ref| / (Sigma_ref - 1): relative to the stretch, the part p0 scales with;
+  S_eff  |max S_eff - max S_eff,ref| / max S_eff,ref (nodal maximum of the recovered stresses).
+The time is the wall time of ``eyelens.solve`` with every output on (stresses, strip), best of
+``--repeat`` runs, with ``eyelens.pipeline.clear_caches()`` before each, so mesh, assembly and
+factorization are always included. gmsh is loaded once before timing.
+
+Writes bench/results/speed_accuracy.md (tables), speed_accuracy.png (Pareto plot) and
+speed_accuracy.json (raw numbers).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+from scipy.interpolate import CubicSpline
+
+import eyelens
+from eyelens import pipeline
+from eyelens.scene import PRESETS, Scene
+
+OUT = Path(__file__).resolve().parent / "results"
+
+SCENES = {
+    "baseline": {},
+    "stiff lens": {"lens.E": 10.0},
+    "heterogeneous eye": {"eye.E": "heterogeneous"},
+}
+
+# The reference: tight solver settings, a degree-8 rule, curved elements; solved at these sizes.
+# eps = 1e-9 is near the floor: the coupling changes stall at a few 1e-10 (lens ODE and shooting
+# round-off at rtol 1e-12), so 1e-10 never converges.
+REFERENCE = {"mesh.curved": True, "mesh.quadrature_degree": 8, "solver.eps": 1e-9,
+             "solver.rtol": 1e-12, "solver.atol": 1e-17, "solver.lens_grid_step": 0.00025}
+REFERENCE_SIZES = (0.0005, 0.001, 0.002)  # h, 2h, 4h
+
+BALANCED = PRESETS["balanced"]
+
+# One knob at a time from the balanced point (the values of BALANCED are the centre).
+KNOBS = {
+    "mesh.size": (0.03, 0.02, 0.012, 0.008, 0.006, 0.004, 0.0018, 0.0013),
+    "mesh.curved": (False,),
+    "mesh.quadrature_degree": (4, 5, 8),
+    "mesh.growth": (1.15, 1.4, 1.6),
+    "mesh.interior_size": (0.25,),
+    "mesh.surface_size": (0.1,),
+    "solver.eps": (1e-3, 1e-4, 1e-5, 1e-8),
+    "solver.rtol": (1e-5, 1e-6, 1e-7, 1e-8),
+    "solver.atol": (1e-10, 1e-12, 1e-14),
+    "solver.lens_grid_step": (0.005, 0.0025, 0.002, 0.0005),
+    "solver.knot_spacing": (0.02, 0.08),
+}
+
+# Combinations toward a fast preset (on top of balanced).
+COMBOS = {
+    "combo A": {"mesh.size": 0.012, "solver.eps": 1e-5, "solver.rtol": 1e-7, "solver.atol": 1e-13,
+                "solver.lens_grid_step": 0.002},
+    "combo B": {"mesh.size": 0.02, "solver.eps": 1e-4, "solver.rtol": 1e-6, "solver.atol": 1e-12,
+                "solver.lens_grid_step": 0.0025},
+    "combo C": {"mesh.size": 0.03, "mesh.growth": 1.4, "mesh.quadrature_degree": 5, "solver.eps": 1e-4,
+                "solver.rtol": 1e-6, "solver.atol": 1e-12, "solver.lens_grid_step": 0.005},
+}
+
+
+def settings() -> dict:
+    out = {"balanced (centre)": {}}
+    for key, values in KNOBS.items():
+        for v in values:
+            out[f"{key} = {str(v).lower() if isinstance(v, bool) else f'{v:g}'}"] = {key: v}
+    out.update(COMBOS)
+    for name in PRESETS:
+        out[f"preset {name}"] = {"accuracy": name}
+    return out
+
+
+def scene_for(base: dict, over: dict) -> Scene:
+    if "accuracy" in over:  # a preset: only the scene's own keys plus the preset
+        return Scene({**base, **over})
+    return Scene({**base, **BALANCED, **over})
+
+
+def timed_solve(scene: Scene, repeat: int):
+    best, res = math.inf, None
+    for _ in range(repeat):
+        pipeline.clear_caches()
+        t0 = time.perf_counter()
+        res = eyelens.solve(scene)
+        best = min(best, time.perf_counter() - t0)
+    return res, best
+
+
+# -- error measures --------------------------------------------------------------------------
+R_MAX = 1.0  # cm: u_n is compared on Gamma_out for r <= R_MAX (see the module docstring)
+
+
+def surface_interpolant(res):
+    """Piecewise quadratic u_n(r) through (corner, mid, corner) of each surface edge."""
+    r, un = np.asarray(res.surface["r"]), np.asarray(res.surface["u_n"])
+    if r.size % 2 != 1 or np.any(np.diff(r) < 0):
+        raise RuntimeError("surface profile is not a sequence of P2 edges (corner, mid, corner, ...)")
+    r0, rm, r1 = r[0:-1:2], r[1::2], r[2::2]
+    u0, um, u1 = un[0:-1:2], un[1::2], un[2::2]
+
+    def f(x):
+        k = np.clip(np.searchsorted(r1, x), 0, r1.size - 1)
+        a, m, b = r0[k], rm[k], r1[k]
+        return (u0[k] * (x - m) * (x - b) / ((a - m) * (a - b)) + um[k] * (x - a) * (x - b) / ((m - a) * (m - b))
+                + u1[k] * (x - a) * (x - m) / ((b - a) * (b - m)))
+    return f
+
+
+class Reference:
+    def __init__(self, res):
+        self.res = res
+        self.un = surface_interpolant(res)
+        r = np.asarray(res.surface["r"])
+        self.un_scale = float(np.abs(res.surface["u_n"][r <= R_MAX]).max())
+        self.p = CubicSpline(res.lens["s"], res.lens["p"])
+        self.p_scale = float(np.abs(res.lens["p"]).max())
+        self.Sigma = res["Sigma"]
+        self.S_eff = res["S_eff_max"]
+
+    def errors(self, res) -> dict:
+        r = np.asarray(res.surface["r"])
+        keep = r <= R_MAX
+        e_un = np.abs(np.asarray(res.surface["u_n"])[keep] - self.un(r[keep])).max() / self.un_scale
+        s, p = np.asarray(res.lens["s"]), np.asarray(res.lens["p"])
+        e_p = np.abs(p - self.p(s)).max() / self.p_scale
+        return {"u_n": float(e_un), "p": float(e_p),
+                "Sigma": abs(res["Sigma"] - self.Sigma) / (self.Sigma - 1.0),
+                "S_eff": abs(res["S_eff_max"] - self.S_eff) / self.S_eff}
+
+
+def richardson(levels) -> dict:
+    """Reference error estimates from the levels h, 2h, 4h (results, finest first)."""
+    fine, mid, coarse = (Reference(r) for r in levels)
+    d_fine = fine.errors(levels[1])     # |f_2h - f_h|
+    d_coarse = mid.errors(levels[2])    # |f_4h - f_2h|
+    out = {}
+    for k in d_fine:
+        if d_fine[k] == 0:
+            out[k] = {"estimate": 0.0, "order": float("nan")}
+            continue
+        p = math.log2(d_coarse[k] / d_fine[k]) if d_coarse[k] > 0 else 1.0
+        p_used = min(max(p, 1.0), 4.0)
+        out[k] = {"estimate": d_fine[k] / (2 ** p_used - 1), "order": p, "diff_h_2h": d_fine[k]}
+    return out
+
+
+# -- run -------------------------------------------------------------------------------------
+def run_scene(name, base, repeat, names):
+    print(f"\n== {name}: reference at mesh.size {REFERENCE_SIZES}", flush=True)
+    levels, ref_times = [], []
+    for h in REFERENCE_SIZES:
+        res, t = timed_solve(Scene({**base, **REFERENCE, "mesh.size": h}), 1)
+        if not res.converged:
+            raise RuntimeError(f"{name}: reference at h = {h} did not converge: {res['stop_reason']}")
+        levels.append(res)
+        ref_times.append(t)
+        print(f"   h = {h}: {res['n_vertices']} vertices, {t:.2f} s", flush=True)
+    ref = Reference(levels[0])
+    rows = []
+    for label, over in settings().items():
+        if names and label not in names:
+            continue
+        scene = scene_for(base, over)
+        res, t = timed_solve(scene, repeat)
+        err = ref.errors(res)
+        rows.append({"setting": label, "keys": over, "time_s": t, "errors": err,
+                     "n_vertices": res["n_vertices"], "iterations": res["iterations"],
+                     "converged": res.converged, "stages_s": res.summary["stages_s"],
+                     "resolved": {k: scene[k] for k in BALANCED}})
+        print(f"   {label:32s} {t:7.3f} s  u_n {err['u_n']:.2e}  p {err['p']:.2e}  "
+              f"Sigma {err['Sigma']:.2e}  S_eff {err['S_eff']:.2e}  ({res['n_vertices']} v, "
+              f"{res['iterations']} it)", flush=True)
+    return {"scene": base, "reference": {"sizes": REFERENCE_SIZES, "settings": REFERENCE,
+                                         "n_vertices": [r["n_vertices"] for r in levels],
+                                         "time_s": ref_times, "richardson": richardson(levels)},
+            "rows": rows}
+
+
+def save_profile(scene: Scene, repeat: int) -> dict:
+    """Stage times of the balanced baseline (best run) and the time to write its result folder."""
+    import tempfile
+
+    best = None
+    for _ in range(repeat):
+        pipeline.clear_caches()
+        res = eyelens.solve(scene)
+        if best is None or res["wall_s"] < best["wall_s"]:
+            best = res.summary
+    with tempfile.TemporaryDirectory() as d:
+        t0 = time.perf_counter()
+        res.save(Path(d) / "run")
+        t_save = time.perf_counter() - t0
+    # Warm: the same scene again, mesh and factorization cached (a different E_lens).
+    t0 = time.perf_counter()
+    warm = eyelens.solve(scene.replace(**{"lens.E": 0.2}))
+    t_warm = time.perf_counter() - t0
+    return {"stages_s": best["stages_s"], "wall_s": best["wall_s"], "save_s": t_save,
+            "warm_wall_s": t_warm, "warm_stages_s": warm.summary["stages_s"],
+            "n_vertices": best["n_vertices"], "iterations": best["iterations"]}
+
+
+# -- reporting -------------------------------------------------------------------------------
+def pareto(rows):
+    """Rows not dominated in (time, max(u_n, p) error)."""
+    pts = [(r["time_s"], max(r["errors"]["u_n"], r["errors"]["p"])) for r in rows]
+    return [all(not (t2 <= t and e2 <= e and (t2, e2) != (t, e)) for t2, e2 in pts) for t, e in pts]
+
+
+def markdown(data) -> str:
+    lines = ["# Speed and accuracy", "",
+             "Generated by `bench/speed_accuracy.py`. Errors against the reference (see the script's "
+             "docstring): u_n and p in L-infinity relative to their maxima, Sigma relative to Sigma - 1, "
+             "max S_eff relative. Time: wall time of `eyelens.solve` (all outputs, caches cleared), "
+             "best of the repeats. * = on the Pareto front of (time, max(u_n, p) error).", ""]
+    for name, sc in data["scenes"].items():
+        ref = sc["reference"]
+        ri = ref["richardson"]
+        lines += [f"## {name}", "",
+                  f"Reference: mesh.size {ref['sizes'][0]} ({ref['n_vertices'][0]} vertices, "
+                  f"{ref['time_s'][0]:.1f} s), quadrature degree 8, eps 1e-9, rtol 1e-12, atol 1e-17, "
+                  "lens grid 0.00025 cm. Richardson estimate of its own error (observed order): "
+                  + ", ".join(f"{k} {v['estimate']:.1e} (p = {v['order']:.1f})" for k, v in ri.items()) + ".", "",
+                  "| setting | vertices | iterations | time [s] | u_n err | p err | Sigma err | S_eff err | |",
+                  "|---|---:|---:|---:|---:|---:|---:|---:|---|"]
+        front = pareto(sc["rows"])
+        for r, f in zip(sc["rows"], front):
+            e = r["errors"]
+            conv = "" if r["converged"] else " (not converged)"
+            lines.append(f"| {r['setting']}{conv} | {r['n_vertices']} | {r['iterations']} | {r['time_s']:.3f} | "
+                         f"{e['u_n']:.1e} | {e['p']:.1e} | {e['Sigma']:.1e} | {e['S_eff']:.1e} | {'*' if f else ''} |")
+        lines.append("")
+    if "profile" in data:
+        pr = data["profile"]
+        lines += ["## Stage profile, balanced baseline", "",
+                  f"{pr['n_vertices']} vertices, {pr['iterations']} coupling iterations; cold run (caches cleared).", "",
+                  "| stage | time [s] |", "|---|---:|"]
+        lines += [f"| {k} | {v:.4f} |" for k, v in pr["stages_s"].items()]
+        lines += [f"| **solve total (wall)** | {pr['wall_s']:.4f} |",
+                  f"| save (summary, CSV, NPZ, VTU) | {pr['save_s']:.4f} |",
+                  f"| warm re-run, E_lens = 0.2 (mesh and factorization cached) | {pr['warm_wall_s']:.4f} |", ""]
+    return "\n".join(lines)
+
+
+def plot(data, path):
+    import matplotlib.pyplot as plt
+
+    scenes = data["scenes"]
+    fig, axes = plt.subplots(1, len(scenes), figsize=(5.2 * len(scenes), 4.4), squeeze=False)
+    for ax, (name, sc) in zip(axes[0], scenes.items()):
+        rows = sc["rows"]
+        front = pareto(rows)
+        t = np.array([r["time_s"] for r in rows])
+        e = np.array([max(r["errors"]["u_n"], r["errors"]["p"]) for r in rows])
+        e = np.maximum(e, 1e-9)
+        ax.scatter(t, e, s=14, c="0.6", label="one knob / combination")
+        order = np.argsort(t[front])
+        ax.plot(t[front][order], e[front][order], "-o", c="C0", ms=4, label="Pareto front")
+        for r, ti, ei in zip(rows, t, e):
+            if r["setting"].startswith("preset"):
+                ax.scatter([ti], [ei], s=60, marker="*", c="C3", zorder=5)
+                ax.annotate(r["setting"].split()[1], (ti, ei), textcoords="offset points", xytext=(4, 4), fontsize=8)
+        est = max(sc["reference"]["richardson"][k]["estimate"] for k in ("u_n", "p"))
+        ax.axhline(0.01, ls="--", c="C1", lw=1, label="1 %")
+        ax.axhline(max(est, 1e-9), ls=":", c="k", lw=1, label="reference error (Richardson)")
+        ax.set(xscale="log", yscale="log", xlabel="wall time [s]", ylabel="max(u_n, p) error (relative L-inf)",
+               title=name)
+        ax.grid(True, which="both", alpha=0.3)
+    axes[0][0].legend(fontsize=7, loc="lower left")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--scenes", nargs="*", choices=list(SCENES), default=list(SCENES))
+    ap.add_argument("--only", nargs="*", help="only these setting labels (for quick checks)")
+    ap.add_argument("--out", default=str(OUT))
+    a = ap.parse_args()
+    out = Path(a.out)
+    out.mkdir(parents=True, exist_ok=True)
+    eyelens.solve({"mesh": {"size": 0.03}})  # load gmsh and the core once, outside the timings
+    t0 = time.perf_counter()
+    data = {"scenes": {n: run_scene(n, SCENES[n], a.repeat, a.only) for n in a.scenes}}
+    if "baseline" in a.scenes and not a.only:
+        data["profile"] = save_profile(Scene({}), a.repeat)
+    data["bench_s"] = time.perf_counter() - t0
+    (out / "speed_accuracy.json").write_text(json.dumps(data, indent=1, default=float) + "\n")
+    (out / "speed_accuracy.md").write_text(markdown(data))
+    plot(data, out / "speed_accuracy.png")
+    print(f"\nwrote {out}/speed_accuracy.{{md,png,json}} in {data['bench_s']:.0f} s")
+
+
+if __name__ == "__main__":
+    main()
