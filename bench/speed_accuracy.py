@@ -1,6 +1,7 @@
 """Speed against accuracy: the error of the headline outputs versus wall time, per setting.
 
-Run:  PYTHONPATH=python MPLBACKEND=Agg python bench/speed_accuracy.py [--repeat 3] [--scenes baseline ...]
+Run:  PYTHONPATH=python MPLBACKEND=Agg python bench/speed_accuracy.py [--repeat 5] [--scenes baseline ...]
+(about 4 minutes on 2 cores; not run in CI).
 
 Scenes: (a) the baseline, (b) a stiff lens (E_lens = 10 MPa, E = 50) and (c) the heterogeneous
 eye. For each, a reference is solved at a much finer mesh with tight solver settings (REFERENCE),
@@ -15,11 +16,18 @@ time, then combinations and the three presets. Its errors against the reference:
   p    max |p - p_ref| / max |p_ref| on the run's lens grid (reference: cubic spline on its
        0.00025 cm grid);
   Sigma  |Sigma - Sigma_ref| / (Sigma_ref - 1): relative to the stretch, the part p0 scales with;
-  S_eff  |max S_eff - max S_eff,ref| / max S_eff,ref (nodal maximum of the recovered stresses).
+  S_eff  |max S_eff - max S_eff,ref| / max S_eff,ref (nodal maximum of the recovered stresses;
+       it sits on the bottom boundary, where the mesh has its interior size, so it converges
+       slowly and its reference is good to only a few 1e-3);
+  strip  max |S_eff,avg - S_eff,avg,ref| / max S_eff,avg,ref: the paper's stress output, S_eff
+       averaged over the outer 0.02 cm, on the strip's foot points (reference: linear interpolation);
+  strip off edge  the same, leaving out |r - R_edge| < 0.03 cm: the load jumps at the deformed
+       lens edge R_edge, where the stresses are singular and every error peaks.
 The time is the wall time of ``eyelens.solve`` with every output on (stresses, strip), best of
 ``--repeat`` runs, with ``eyelens.pipeline.clear_caches()`` before each, so mesh, assembly and
 factorization are always included. gmsh is loaded once before timing.
 
+Then the three presets on four other eyes (flat/steep cornea, flat sclera, the paper's limbus).
 Writes bench/results/speed_accuracy.md (tables), speed_accuracy.png (Pareto plot) and
 speed_accuracy.json (raw numbers).
 """
@@ -46,6 +54,15 @@ SCENES = {
     "heterogeneous eye": {"eye.E": "heterogeneous"},
 }
 
+# Other eyes: the presets only (does fast keep its margin on shapes it was not chosen on?).
+SHAPES = {
+    "flat cornea": {"eye.shape": "flat_cornea"},
+    "steep cornea": {"eye.shape": "steep_cornea"},
+    "flat sclera": {"eye.shape": "flat_sclera"},
+    "paper limbus": {"eye.limbus": "paper"},
+}
+PRESET_LABELS = [f"preset {a}" for a in PRESETS]
+
 # The reference: tight solver settings, a degree-8 rule, curved elements; solved at these sizes.
 # eps = 1e-9 is near the floor: the coupling changes stall at a few 1e-10 (lens ODE and shooting
 # round-off at rtol 1e-12), so 1e-10 never converges.
@@ -57,7 +74,7 @@ BALANCED = PRESETS["balanced"]
 
 # One knob at a time from the balanced point (the values of BALANCED are the centre).
 KNOBS = {
-    "mesh.size": (0.03, 0.02, 0.012, 0.008, 0.006, 0.004, 0.0018, 0.0013),
+    "mesh.size": (0.05, 0.03, 0.02, 0.012, 0.008, 0.006, 0.004, 0.0018, 0.0013),
     "mesh.curved": (False,),
     "mesh.quadrature_degree": (4, 5, 8),
     "mesh.growth": (1.15, 1.4, 1.6),
@@ -70,14 +87,16 @@ KNOBS = {
     "solver.knot_spacing": (0.02, 0.08),
 }
 
-# Combinations toward a fast preset (on top of balanced).
+# Variations of the fast preset (its own keys first, then these).
 COMBOS = {
-    "combo A": {"mesh.size": 0.012, "solver.eps": 1e-5, "solver.rtol": 1e-7, "solver.atol": 1e-13,
-                "solver.lens_grid_step": 0.002},
-    "combo B": {"mesh.size": 0.02, "solver.eps": 1e-4, "solver.rtol": 1e-6, "solver.atol": 1e-12,
-                "solver.lens_grid_step": 0.0025},
-    "combo C": {"mesh.size": 0.03, "mesh.growth": 1.4, "mesh.quadrature_degree": 5, "solver.eps": 1e-4,
-                "solver.rtol": 1e-6, "solver.atol": 1e-12, "solver.lens_grid_step": 0.005},
+    "fast, mesh.size = 0.05": {"accuracy": "fast", "mesh.size": 0.05},
+    "fast, mesh.size = 0.02": {"accuracy": "fast", "mesh.size": 0.02},
+    "fast, mesh.size = 0.012": {"accuracy": "fast", "mesh.size": 0.012},
+    "fast, growth 1.4, quadrature 4": {"accuracy": "fast", "mesh.growth": 1.4, "mesh.quadrature_degree": 4},
+    "fast, eps = 1e-3": {"accuracy": "fast", "solver.eps": 1e-3},
+    "fast, lens grid 0.005": {"accuracy": "fast", "solver.lens_grid_step": 0.005},
+    "fast, mesh.size = 0.04": {"accuracy": "fast", "mesh.size": 0.04},
+    "fast, strip_step = 0.0025": {"accuracy": "fast", "output.strip_step": 0.0025},
 }
 
 
@@ -110,6 +129,7 @@ def timed_solve(scene: Scene, repeat: int):
 
 # -- error measures --------------------------------------------------------------------------
 R_MAX = 1.0  # cm: u_n is compared on Gamma_out for r <= R_MAX (see the module docstring)
+EDGE_ZONE = 0.03  # cm: half-width of the zone around the lens edge left out of "strip off edge"
 
 
 def surface_interpolant(res):
@@ -138,6 +158,8 @@ class Reference:
         self.p_scale = float(np.abs(res.lens["p"]).max())
         self.Sigma = res["Sigma"]
         self.S_eff = res["S_eff_max"]
+        self.strip_r, self.strip = np.asarray(res.strip["r"]), np.asarray(res.strip["S_eff_avg"])
+        self.R_edge = res["R_lens_edge"]
 
     def errors(self, res) -> dict:
         r = np.asarray(res.surface["r"])
@@ -145,9 +167,14 @@ class Reference:
         e_un = np.abs(np.asarray(res.surface["u_n"])[keep] - self.un(r[keep])).max() / self.un_scale
         s, p = np.asarray(res.lens["s"]), np.asarray(res.lens["p"])
         e_p = np.abs(p - self.p(s)).max() / self.p_scale
+        rs = np.asarray(res.strip["r"])
+        d_strip = np.abs(np.asarray(res.strip["S_eff_avg"]) - np.interp(rs, self.strip_r, self.strip))
+        d_strip /= np.abs(self.strip).max()
         return {"u_n": float(e_un), "p": float(e_p),
                 "Sigma": abs(res["Sigma"] - self.Sigma) / (self.Sigma - 1.0),
-                "S_eff": abs(res["S_eff_max"] - self.S_eff) / self.S_eff}
+                "S_eff": abs(res["S_eff_max"] - self.S_eff) / self.S_eff,
+                "strip": float(d_strip.max()),
+                "strip_off_edge": float(d_strip[np.abs(rs - self.R_edge) >= EDGE_ZONE].max())}
 
 
 def richardson(levels) -> dict:
@@ -190,7 +217,8 @@ def run_scene(name, base, repeat, names):
                      "converged": res.converged, "stages_s": res.summary["stages_s"],
                      "resolved": {k: scene[k] for k in BALANCED}})
         print(f"   {label:32s} {t:7.3f} s  u_n {err['u_n']:.2e}  p {err['p']:.2e}  "
-              f"Sigma {err['Sigma']:.2e}  S_eff {err['S_eff']:.2e}  ({res['n_vertices']} v, "
+              f"Sigma {err['Sigma']:.2e}  S_eff {err['S_eff']:.2e}  strip {err['strip']:.2e} "
+              f"({err['strip_off_edge']:.2e})  ({res['n_vertices']} v, "
               f"{res['iterations']} it)", flush=True)
     return {"scene": base, "reference": {"sizes": REFERENCE_SIZES, "settings": REFERENCE,
                                          "n_vertices": [r["n_vertices"] for r in levels],
@@ -232,7 +260,8 @@ def markdown(data) -> str:
     lines = ["# Speed and accuracy", "",
              "Generated by `bench/speed_accuracy.py`. Errors against the reference (see the script's "
              "docstring): u_n and p in L-infinity relative to their maxima, Sigma relative to Sigma - 1, "
-             "max S_eff relative. Time: wall time of `eyelens.solve` (all outputs, caches cleared), "
+             "max S_eff relative, strip = the 0.02 cm strip average of S_eff (L-infinity, relative), "
+             "off edge = the same without |r - R_edge| < 0.03 cm. Time: wall time of `eyelens.solve` (all outputs, caches cleared), "
              "best of the repeats. * = on the Pareto front of (time, max(u_n, p) error).", ""]
     for name, sc in data["scenes"].items():
         ref = sc["reference"]
@@ -242,29 +271,55 @@ def markdown(data) -> str:
                   f"{ref['time_s'][0]:.1f} s), quadrature degree 8, eps 1e-9, rtol 1e-12, atol 1e-17, "
                   "lens grid 0.00025 cm. Richardson estimate of its own error (observed order): "
                   + ", ".join(f"{k} {v['estimate']:.1e} (p = {v['order']:.1f})" for k, v in ri.items()) + ".", "",
-                  "| setting | vertices | iterations | time [s] | u_n err | p err | Sigma err | S_eff err | |",
-                  "|---|---:|---:|---:|---:|---:|---:|---:|---|"]
+                  "| setting | vertices | iterations | time [s] | u_n err | p err | Sigma err | max S_eff err | strip err | off edge | |",
+                  "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|"]
         front = pareto(sc["rows"])
         for r, f in zip(sc["rows"], front):
             e = r["errors"]
             conv = "" if r["converged"] else " (not converged)"
             lines.append(f"| {r['setting']}{conv} | {r['n_vertices']} | {r['iterations']} | {r['time_s']:.3f} | "
-                         f"{e['u_n']:.1e} | {e['p']:.1e} | {e['Sigma']:.1e} | {e['S_eff']:.1e} | {'*' if f else ''} |")
+                         f"{e['u_n']:.1e} | {e['p']:.1e} | {e['Sigma']:.1e} | {e['S_eff']:.1e} | {e['strip']:.1e} | {e['strip_off_edge']:.1e} | {'*' if f else ''} |")
+        lines.append("")
+    if "shapes" in data:
+        lines += ["## Presets on other eyes", "",
+                  "The presets were chosen on the three scenes above; here they meet eyes they were not chosen on "
+                  "(each against its own reference, as above).", "",
+                  "| eye | preset | vertices | time [s] | u_n err | p err | Sigma err | max S_eff err | off-edge strip err |",
+                  "|---|---|---:|---:|---:|---:|---:|---:|---:|"]
+        for name, sc in data["shapes"].items():
+            for r in sc["rows"]:
+                e = r["errors"]
+                conv = "" if r["converged"] else " (not converged)"
+                lines.append(f"| {name} | {r['setting'].split()[1]}{conv} | {r['n_vertices']} | {r['time_s']:.3f} | "
+                             f"{e['u_n']:.1e} | {e['p']:.1e} | {e['Sigma']:.1e} | {e['S_eff']:.1e} | "
+                             f"{e['strip_off_edge']:.1e} |")
         lines.append("")
     if "profile" in data:
         pr = data["profile"]
-        lines += ["## Stage profile, balanced baseline", "",
-                  f"{pr['n_vertices']} vertices, {pr['iterations']} coupling iterations; cold run (caches cleared).", "",
-                  "| stage | time [s] |", "|---|---:|"]
-        lines += [f"| {k} | {v:.4f} |" for k, v in pr["stages_s"].items()]
-        lines += [f"| **solve total (wall)** | {pr['wall_s']:.4f} |",
-                  f"| save (summary, CSV, NPZ, VTU) | {pr['save_s']:.4f} |",
-                  f"| warm re-run, E_lens = 0.2 (mesh and factorization cached) | {pr['warm_wall_s']:.4f} |", ""]
+        names = list(pr)
+        lines += ["## Stage profile, baseline scene", "",
+                  "Cold runs (caches cleared), best of the repeats; " + "; ".join(
+                      f"{n}: {pr[n]['n_vertices']} vertices, {pr[n]['iterations']} coupling iterations" for n in names)
+                  + ". `summary[\"stages_s\"]` of `eyelens.solve`.", "",
+                  "| stage [s] | " + " | ".join(names) + " |", "|---|" + "---:|" * len(names)]
+        for k in pr[names[0]]["stages_s"]:
+            lines.append(f"| {k} | " + " | ".join(f"{pr[n]['stages_s'][k]:.4f}" for n in names) + " |")
+        core = ("assembly", "factorization", "lens", "eye_solve", "spline")
+        rows = [("**solve total (wall)**", lambda q: q["wall_s"]),
+                ("coupled solve (assembly + factorization + lens + eye solves + spline)",
+                 lambda q: sum(q["stages_s"][k] for k in core)),
+                ("one factorization + its solves", lambda q: q["stages_s"]["factorization"] + q["stages_s"]["eye_solve"]),
+                ("save (summary, CSV, NPZ, VTU)", lambda q: q["save_s"]),
+                ("warm re-run, E_lens = 0.2 (mesh and factorization cached)", lambda q: q["warm_wall_s"])]
+        for label, f in rows:
+            lines.append(f"| {label} | " + " | ".join(f"{f(pr[n]):.4f}" for n in names) + " |")
+        lines.append("")
     return "\n".join(lines)
 
 
 def plot(data, path):
     import matplotlib.pyplot as plt
+    import matplotlib.ticker as mticker
 
     scenes = data["scenes"]
     fig, axes = plt.subplots(1, len(scenes), figsize=(5.2 * len(scenes), 4.4), squeeze=False)
@@ -284,8 +339,14 @@ def plot(data, path):
         est = max(sc["reference"]["richardson"][k]["estimate"] for k in ("u_n", "p"))
         ax.axhline(0.01, ls="--", c="C1", lw=1, label="1 %")
         ax.axhline(max(est, 1e-9), ls=":", c="k", lw=1, label="reference error (Richardson)")
+        bad = np.array([not r["converged"] for r in rows])
+        if bad.any():
+            ax.scatter(t[bad], e[bad], s=30, marker="x", c="k", label="not converged")
         ax.set(xscale="log", yscale="log", xlabel="wall time [s]", ylabel="max(u_n, p) error (relative L-inf)",
                title=name)
+        ax.xaxis.set_major_locator(mticker.FixedLocator([0.02, 0.05, 0.1, 0.2, 0.5, 1, 2]))
+        ax.xaxis.set_major_formatter(mticker.FormatStrFormatter("%g"))
+        ax.xaxis.set_minor_formatter(mticker.NullFormatter())
         ax.grid(True, which="both", alpha=0.3)
     axes[0][0].legend(fontsize=7, loc="lower left")
     fig.tight_layout()
@@ -295,9 +356,11 @@ def plot(data, path):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--scenes", nargs="*", choices=list(SCENES), default=list(SCENES))
     ap.add_argument("--only", nargs="*", help="only these setting labels (for quick checks)")
+    ap.add_argument("--no-shapes", dest="shapes", action="store_false",
+                    help="skip the presets on the other eye shapes")
     ap.add_argument("--out", default=str(OUT))
     a = ap.parse_args()
     out = Path(a.out)
@@ -305,8 +368,10 @@ def main():
     eyelens.solve({"mesh": {"size": 0.03}})  # load gmsh and the core once, outside the timings
     t0 = time.perf_counter()
     data = {"scenes": {n: run_scene(n, SCENES[n], a.repeat, a.only) for n in a.scenes}}
+    if a.shapes and not a.only:
+        data["shapes"] = {n: run_scene(n, SHAPES[n], a.repeat, PRESET_LABELS) for n in SHAPES}
     if "baseline" in a.scenes and not a.only:
-        data["profile"] = save_profile(Scene({}), a.repeat)
+        data["profile"] = {acc: save_profile(Scene({"accuracy": acc}), a.repeat) for acc in ("balanced", "fast")}
     data["bench_s"] = time.perf_counter() - t0
     (out / "speed_accuracy.json").write_text(json.dumps(data, indent=1, default=float) + "\n")
     (out / "speed_accuracy.md").write_text(markdown(data))

@@ -57,19 +57,16 @@ def _choice(*allowed):
     return f
 
 
-def _opt_choice(*allowed):
-    """None (take the preset) or one of ``allowed`` (integers stay integers: 6.0 is refused)."""
+def _opt_int_choice(*allowed):
+    """None (take the preset) or one of the integers ``allowed`` (6.0 and True are refused:
+    the core wants an int)."""
     def f(k, v):
         if v is None:
             return None
-        if isinstance(v, bool) or type(v) not in {type(x) for x in allowed} or v not in allowed:
+        if isinstance(v, bool) or not isinstance(v, int) or v not in allowed:
             raise ParameterError(f"{k} = {v!r}: allowed values are {allowed}")
-        return v
+        return int(v)
     return f
-
-
-def _opt_bool(k, v):
-    return None if v is None else _bool(k, v)
 
 
 def _bool(k, v):
@@ -132,8 +129,8 @@ KEYS = [
     Key("mesh.interior_size", None, "cm", "element size deep inside the eye (default 25 mesh.size, at most 0.25)", _opt_num(1e-3, 1.0)),
     Key("mesh.growth", 1.25, "-", "ratio of the sizes of successive element layers inward from the surface", _num(1.02, 2.0)),
     Key("mesh.lens_zone", 0.8, "cm", "radius up to which the surface is refined", _num(0.1, 20.0)),
-    Key("mesh.curved", None, "-", "true: isoparametric P2 elements whose surface edges follow h; false: straight-sided P2 (mid nodes at chord midpoints; default from accuracy)", _opt_bool),
-    Key("mesh.quadrature_degree", None, "-", "degree of the triangle quadrature of the eye's stiffness: 4, 5, 6 or 8 (default from accuracy)", _opt_choice(4, 5, 6, 8)),
+    Key("mesh.curved", True, "-", "true: isoparametric P2 elements whose surface edges follow h; false: straight-sided P2 (mid nodes at chord midpoints)", _bool),
+    Key("mesh.quadrature_degree", None, "-", "degree of the triangle quadrature of the eye's stiffness and modulus field: 4, 5, 6 or 8 (default from accuracy)", _opt_int_choice(4, 5, 6, 8)),
     # -- solver ------------------------------------------------------------------------------
     Key("solver.eps", None, "-", "coupling tolerance on the relative changes of u and p (paper 1e-6; default from accuracy)", _opt_num(1e-14, 1e-1)),
     Key("solver.max_iterations", 100, "-", "maximum coupling iterations", _int(1, 10000)),
@@ -146,21 +143,29 @@ KEYS = [
     # -- outputs -----------------------------------------------------------------------------
     Key("output.stresses", True, "-", "recover stresses in the eye", _bool),
     Key("output.strip", True, "-", "stresses in the 0.05 cm surface strip (needs output.stresses)", _bool),
-    Key("output.strip_step", 0.0025, "cm", "spacing of the strip's foot points in r (its depths are 0.002 cm apart)", _num(1e-4, 0.05)),
+    Key("output.strip_step", None, "cm", "spacing of the strip's foot points in r, up to 1 cm (its depths are 0.002 cm apart; default from accuracy)", _opt_num(1e-4, 0.05)),
     Key("output.fields", True, "-", "keep the fields on the mesh in the result (NPZ)", _bool),
     Key("output.vtu", True, "-", "write a VTU of the fields for ParaView (needs output.fields)", _bool),
     Key("output.figures", True, "-", "draw the paper's figures \"standard\" and \"stresses\" when saving", _bool),
 ]
 KEYS_BY_NAME = {k.name: k for k in KEYS}
 
-# Values that the accuracy presets give to keys left unset (measured in bench/speed_accuracy.py).
+# Values that the accuracy presets give to keys left unset, chosen from the measurements of
+# bench/speed_accuracy.py (docs/accuracy.md). fast: the fastest setting within 1 % on u_n and p
+# (with a 2x margin) on the baseline, a stiff lens and the heterogeneous eye; its stresses are
+# only good to a few % (see the docs). balanced: the paper's resolution (2,806 vertices,
+# eps 1e-6, 0.001 cm lens grid). accurate: half the mesh size and the degree-8 rule, which the
+# heterogeneous eye needs (its modulus jumps inside elements). The coupling eps must stay well
+# above the noise of the lens ODE, which its rtol sets: on the stiff lens the relative change
+# of p stalls near 5e-6 / 5e-8 / 2e-9 for rtol 1e-7 / 1e-10 / 1e-12, and a smaller eps never
+# converges.
 PRESETS = {
-    "fast": {"mesh.size": 0.012, "mesh.curved": True, "mesh.quadrature_degree": 6, "solver.eps": 1e-5,
-             "solver.rtol": 1e-7, "solver.atol": 1e-13, "solver.lens_grid_step": 0.002},
-    "balanced": {"mesh.size": 0.004, "mesh.curved": True, "mesh.quadrature_degree": 6, "solver.eps": 1e-6,
-                 "solver.rtol": 1e-10, "solver.atol": 1e-16, "solver.lens_grid_step": 0.001},
-    "accurate": {"mesh.size": 0.002, "mesh.curved": True, "mesh.quadrature_degree": 6, "solver.eps": 1e-9,
-                 "solver.rtol": 1e-12, "solver.atol": 1e-17, "solver.lens_grid_step": 0.0005},
+    "fast": {"mesh.size": 0.03, "mesh.quadrature_degree": 6, "solver.eps": 1e-4, "solver.rtol": 1e-7,
+             "solver.atol": 1e-13, "solver.lens_grid_step": 0.0025, "output.strip_step": 0.01},
+    "balanced": {"mesh.size": 0.0026, "mesh.quadrature_degree": 6, "solver.eps": 1e-6, "solver.rtol": 1e-10,
+                 "solver.atol": 1e-16, "solver.lens_grid_step": 0.001, "output.strip_step": 0.0025},
+    "accurate": {"mesh.size": 0.0013, "mesh.quadrature_degree": 8, "solver.eps": 1e-8, "solver.rtol": 1e-12,
+                 "solver.atol": 1e-17, "solver.lens_grid_step": 0.0005, "output.strip_step": 0.0025},
 }
 
 
