@@ -57,6 +57,18 @@ def _choice(*allowed):
     return f
 
 
+def _opt_int_choice(*allowed):
+    """None (take the preset) or one of the integers ``allowed`` (6.0 and True are refused:
+    the core wants an int)."""
+    def f(k, v):
+        if v is None:
+            return None
+        if isinstance(v, bool) or not isinstance(v, int) or v not in allowed:
+            raise ParameterError(f"{k} = {v!r}: allowed values are {allowed}")
+        return int(v)
+    return f
+
+
 def _bool(k, v):
     if not isinstance(v, bool):
         raise ParameterError(f"{k} = {v!r}: expected true or false")
@@ -113,8 +125,12 @@ KEYS = [
     Key("lens.thickness.tau_um", None, "um", "tabulated profile: thicknesses at lens.thickness.r", _num_list),
     # -- mesh --------------------------------------------------------------------------------
     Key("mesh.size", None, "cm", "element size on the ocular surface under the lens (default from accuracy)", _opt_num(2e-4, 0.2)),
-    Key("mesh.interior_size", None, "cm", "element size deep inside the eye (default from the mesher)", _opt_num(1e-3, 1.0)),
+    Key("mesh.surface_size", None, "cm", "element size on the ocular surface at R_eye, reached by a linear ramp from mesh.lens_zone (default 7.5 mesh.size, at most 0.1)", _opt_num(2e-4, 0.5)),
+    Key("mesh.interior_size", None, "cm", "element size deep inside the eye (default 25 mesh.size, at most 0.25)", _opt_num(1e-3, 1.0)),
+    Key("mesh.growth", 1.25, "-", "ratio of the sizes of successive element layers inward from the surface", _num(1.02, 2.0)),
     Key("mesh.lens_zone", 0.8, "cm", "radius up to which the surface is refined", _num(0.1, 20.0)),
+    Key("mesh.curved", True, "-", "true: isoparametric P2 elements whose surface edges follow h; false: straight-sided P2 (mid nodes at chord midpoints)", _bool),
+    Key("mesh.quadrature_degree", None, "-", "degree of the triangle quadrature of the eye's stiffness and modulus field: 4, 5, 6 or 8 (default from accuracy)", _opt_int_choice(4, 5, 6, 8)),
     # -- solver ------------------------------------------------------------------------------
     Key("solver.eps", None, "-", "coupling tolerance on the relative changes of u and p (paper 1e-6; default from accuracy)", _opt_num(1e-14, 1e-1)),
     Key("solver.max_iterations", 100, "-", "maximum coupling iterations", _int(1, 10000)),
@@ -127,17 +143,29 @@ KEYS = [
     # -- outputs -----------------------------------------------------------------------------
     Key("output.stresses", True, "-", "recover stresses in the eye", _bool),
     Key("output.strip", True, "-", "stresses in the 0.05 cm surface strip (needs output.stresses)", _bool),
+    Key("output.strip_step", None, "cm", "spacing of the strip's foot points in r, up to 1 cm (its depths are 0.002 cm apart; default from accuracy)", _opt_num(1e-4, 0.05)),
     Key("output.fields", True, "-", "keep the fields on the mesh in the result (NPZ)", _bool),
     Key("output.vtu", True, "-", "write a VTU of the fields for ParaView (needs output.fields)", _bool),
     Key("output.figures", True, "-", "draw the paper's figures \"standard\" and \"stresses\" when saving", _bool),
 ]
 KEYS_BY_NAME = {k.name: k for k in KEYS}
 
-# Values that the accuracy presets give to keys left unset (measured in bench/speed_accuracy.py).
+# Values that the accuracy presets give to keys left unset, chosen from the measurements of
+# bench/speed_accuracy.py (docs/accuracy.md). fast: the fastest setting within 1 % on u_n and p
+# (with a 2x margin) on the baseline, a stiff lens and the heterogeneous eye; its stresses are
+# only good to a few % (see the docs). balanced: the paper's resolution (2,806 vertices,
+# eps 1e-6, 0.001 cm lens grid). accurate: half the mesh size and the degree-8 rule, which the
+# heterogeneous eye needs (its modulus jumps inside elements). The coupling eps must stay well
+# above the noise of the lens ODE, which its rtol sets: on the stiff lens the relative change
+# of p stalls near 5e-6 / 5e-8 / 2e-9 for rtol 1e-7 / 1e-10 / 1e-12, and a smaller eps never
+# converges.
 PRESETS = {
-    "fast": {"mesh.size": 0.012, "solver.eps": 1e-5, "solver.rtol": 1e-7, "solver.atol": 1e-13, "solver.lens_grid_step": 0.002},
-    "balanced": {"mesh.size": 0.004, "solver.eps": 1e-6, "solver.rtol": 1e-10, "solver.atol": 1e-16, "solver.lens_grid_step": 0.001},
-    "accurate": {"mesh.size": 0.002, "solver.eps": 1e-9, "solver.rtol": 1e-12, "solver.atol": 1e-17, "solver.lens_grid_step": 0.0005},
+    "fast": {"mesh.size": 0.03, "mesh.quadrature_degree": 6, "solver.eps": 1e-4, "solver.rtol": 1e-7,
+             "solver.atol": 1e-13, "solver.lens_grid_step": 0.0025, "output.strip_step": 0.01},
+    "balanced": {"mesh.size": 0.0026, "mesh.quadrature_degree": 6, "solver.eps": 1e-6, "solver.rtol": 1e-10,
+                 "solver.atol": 1e-16, "solver.lens_grid_step": 0.001, "output.strip_step": 0.0025},
+    "accurate": {"mesh.size": 0.0013, "mesh.quadrature_degree": 8, "solver.eps": 1e-8, "solver.rtol": 1e-12,
+                 "solver.atol": 1e-17, "solver.lens_grid_step": 0.0005, "output.strip_step": 0.0025},
 }
 
 
@@ -280,6 +308,10 @@ def scenes_dir() -> Path:
     raise FileNotFoundError("eyelens scene files not found (expected scenes/ beside the package)")
 
 
+def _fmt(v) -> str:
+    return str(v).lower() if isinstance(v, bool) else f"{v:g}"
+
+
 def reference_markdown() -> str:
     """The scene-key reference (docs/scene.md is this text; a test keeps them equal)."""
     lines = ["# Scene keys", "",
@@ -290,7 +322,7 @@ def reference_markdown() -> str:
     for k in KEYS:
         d = k.default
         if d is None and k.name in PRESETS["balanced"]:
-            d = "preset: " + " / ".join(f"{PRESETS[a][k.name]:g}" for a in ACCURACY)
+            d = "preset: " + " / ".join(_fmt(PRESETS[a][k.name]) for a in ACCURACY)
         lines.append(f"| `{k.name}` | {d if d is not None else '—'} | {k.unit} | {k.doc} |")
     lines += ["", "Presets (fast / balanced / accurate) fill `" + "`, `".join(PRESETS["balanced"]) + "`."]
     return "\n".join(lines) + "\n"
