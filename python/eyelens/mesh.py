@@ -9,7 +9,7 @@ After ``setOrder(2)`` every node on Gamma_out, corner or mid-edge, is moved onto
 vertically where Gamma_out is a graph of moderate slope (cornea, limbus), radially about the
 scleral centre on the sclera, where the average sclera turns vertical at R_eye (and the flat
 sclera meets the bottom in a 16 degree wedge). The moves are of the size of the spline error
-(at most ~1e-8 cm), far below any element size, and every curved element's Jacobian is checked
+(at most ~1e-6 of the element size), and every curved element's Jacobian is checked
 afterwards.
 
 Element size (NOTES.md S13): ``size`` on Gamma_out for r <= lens_zone, growing linearly along
@@ -37,7 +37,8 @@ INTERIOR_RATIO = 25.0    # interior_size / size
 SURFACE_CAP = 0.1        # cm; caps keep the coarsest meshes resolving the domain (~1.2 cm)
 INTERIOR_CAP = 0.25
 MAX_VERTICES = 2_000_000
-_SPLINE_SPACING = 0.00025  # cm between spline control points (see _build_geometry)
+_SPLINE_SPACING = 0.00025  # cm between spline control points at size <= 0.004 (see _build_geometry)
+_SPLINE_POINTS_PER_EDGE = 16  # coarser meshes: size / 16 apart, at most 0.002 cm
 
 _GMSH_LOCK = threading.Lock()  # gmsh holds global state
 
@@ -286,7 +287,7 @@ def _surface_size_at(r, eye, s: _Sizes):
 # -- gmsh ------------------------------------------------------------------------------------------
 def mesh_eye(eye: EyeShape, size: float | None = DEFAULT_SIZE, *, surface_size: float | None = None,
              interior_size: float | None = None, lens_zone: float = 0.8, growth: float = 1.25,
-             breakpoints=()) -> Mesh:
+             breakpoints=(), curved: bool = True) -> Mesh:
     """Mesh the ocular domain of ``eye`` with 6-node triangles whose curved edges follow h.
 
     Parameters
@@ -307,6 +308,11 @@ def mesh_eye(eye: EyeShape, size: float | None = DEFAULT_SIZE, *, surface_size: 
     breakpoints : sequence of float
         Extra radii in (0, R_eye) at which Gamma_out gets a mesh vertex (r_cornea, r_sclera
         and lens_zone always get one).
+    curved : bool
+        True: isoparametric elements, the mid node of each Gamma_out edge on h (the boundary
+        is exact to ~1e-8 cm). False: straight-sided P2 elements, every mid node at its chord
+        midpoint (the boundary is the polygon through the vertices, which lie on h; its
+        distance from h is about size^2 * curvature / 8).
 
     Returns
     -------
@@ -327,6 +333,8 @@ def mesh_eye(eye: EyeShape, size: float | None = DEFAULT_SIZE, *, surface_size: 
     """
     if not isinstance(eye, EyeShape):
         raise ParameterError(f"eye: expected an EyeShape, got {type(eye).__name__}")
+    if not isinstance(curved, (bool, np.bool_)):
+        raise ParameterError(f"mesh.curved = {curved!r}: expected true or false")
     s = _check_sizes(eye, size, surface_size, interior_size, lens_zone, growth, tuple(breakpoints))
     n_est = _estimate_vertices(eye, s)
     if n_est > MAX_VERTICES:
@@ -336,14 +344,14 @@ def mesh_eye(eye: EyeShape, size: float | None = DEFAULT_SIZE, *, surface_size: 
     pieces = _pieces(eye, s.lens_zone, tuple(breakpoints))
     with _GMSH_LOCK:
         raw = _run_gmsh(eye, pieces, s)
-    return _assemble(eye, pieces, raw, _meta(eye, s, pieces))
+    return _assemble(eye, pieces, raw, _meta(eye, s, pieces, bool(curved)))
 
 
-def _meta(eye, s: _Sizes, pieces) -> dict:
+def _meta(eye, s: _Sizes, pieces, curved: bool) -> dict:
     return {"eye": {k: getattr(eye, k) for k in
                     ("K_c", "e2", "R_s", "R_eye", "r_cornea", "r_sclera", "sag", "sag_chord", "limbus")},
             "size": s.size, "surface_size": s.surface_size, "interior_size": s.interior_size,
-            "growth": s.growth, "lens_zone": s.lens_zone,
+            "growth": s.growth, "lens_zone": s.lens_zone, "curved": curved,
             "surface_breaks": [p.r0 for p in pieces[1:]]}
 
 
@@ -356,7 +364,7 @@ def _run_gmsh(eye: EyeShape, pieces, s: _Sizes) -> dict:
     try:
         gmsh.model.add("eyelens_omega")
         _set_options(gmsh)
-        curves = _build_geometry(gmsh, eye, pieces)
+        curves = _build_geometry(gmsh, eye, pieces, s.size)
         _size_field(gmsh, eye, curves, pieces, s)
         gmsh.model.mesh.generate(2)
         gmsh.model.mesh.setOrder(2)
@@ -386,12 +394,24 @@ def _set_options(gmsh):
     opt("Mesh.LcIntegrationPrecision", 1e-5)
 
 
-def _build_geometry(gmsh, eye, pieces) -> dict:
+def spline_spacing(size: float) -> float:
+    """Control-point spacing of the Gamma_out splines [cm] for the surface element size ``size``.
+
+    The nodes are projected onto the exact h afterwards, so the spline only has to be accurate
+    on the scale of an element: at most size / 16 (a spline error <~ 1e-5 size at the limbus),
+    never coarser than 0.002 cm nor finer than 0.00025 cm. Coarse meshes would otherwise spend
+    half their meshing time creating thousands of gmsh points.
+    """
+    return min(max(_SPLINE_SPACING, size / _SPLINE_POINTS_PER_EDGE), 0.002)
+
+
+def _build_geometry(gmsh, eye, pieces, size) -> dict:
     """Counter-clockwise loop: axis downward, bottom rightward, Gamma_out right to left.
 
     Each piece of Gamma_out is a Catmull-Rom spline (built-in kernel) through points of h
-    _SPLINE_SPACING apart. Its error is largest in the end segments, ~0.6 Delta^2 kappa
-    (4e-8 cm here); elsewhere it is ~1e-11 cm. An OpenCASCADE spline with exact tangents is
+    Delta = spline_spacing(size) apart. Its error is largest in the end segments, ~0.6 Delta^2
+    kappa (measured node moves onto h: <= 2e-10 cm at size 0.004, <= 5e-8 cm = 1e-6 size at
+    size 0.03 and 0.05, over every eye preset). An OpenCASCADE spline with exact tangents is
     more accurate with fewer points but made the 2-D meshing 4-60 times slower.
     """
     geo = gmsh.model.geo
@@ -405,7 +425,7 @@ def _build_geometry(gmsh, eye, pieces) -> dict:
 
     out = []
     for p in pieces:
-        pts = surf.sample(p, _SPLINE_SPACING)
+        pts = surf.sample(p, spline_spacing(size))
         inner = [geo.addPoint(x, y, 0.0) for x, y in pts[1:-1]]
         out.append(geo.addSpline([point(*pts[0])] + inner + [point(*pts[-1])]))
     apex = point(0.0, float(surf.h(0.0)))
@@ -496,6 +516,11 @@ def _assemble(eye: EyeShape, pieces, raw, meta: dict) -> Mesh:
             raise RuntimeError("gmsh: a node on Gamma_out belongs to no triangle")
         points[e.ravel()] = surf.project(points[e.ravel()], p)
         edges.append(e)
+    if not meta["curved"]:
+        # Also the interior mids: gmsh put them halfway between the corners before the surface
+        # corners moved (by the spline error), so they would sit ~1e-11 cm off their chords.
+        for a, b, m in ((0, 1, 3), (1, 2, 4), (2, 0, 5)):
+            points[tri[:, m]] = 0.5 * (points[tri[:, a]] + points[tri[:, b]])
     edges = _order_surface(points, np.concatenate(edges))
     tri = _orient(points, tri)
     _check_valid(points, tri, meta["size"])
