@@ -21,8 +21,8 @@ from eyelens.scene import KEYS, KEYS_BY_NAME, Scene, scenes_dir
 
 # Every key by the kind of value it takes; a new key must be added here (test below).
 CHOICE = {"accuracy", "eye.shape", "eye.limbus", "eye.model", "lens.shape", "lens.thickness.profile",
-          "solver.relaxation"}
-BOOL = {"output.stresses", "output.strip", "output.fields", "output.vtu", "output.figures"}
+          "solver.relaxation", "mesh.quadrature_degree"}
+BOOL = {"output.stresses", "output.strip", "output.fields", "output.vtu", "output.figures", "mesh.curved"}
 INT = {"solver.max_iterations"}
 LIST = {"lens.thickness.r", "lens.thickness.tau_um"}
 MODULUS = {"eye.E"}
@@ -62,8 +62,8 @@ def test_integer_keys(key, value):
     assert "[1, 10000]" in msg or "allowed range is [1, 10000]" in msg
 
 
-@pytest.mark.parametrize("key", sorted(CHOICE))
-@pytest.mark.parametrize("value", ["bogus", 3, None, ""])
+@pytest.mark.parametrize("key, value", [(k, v) for k in sorted(CHOICE) for v in ("bogus", 3, None, "", 6.0)
+                                        if not (v is None and KEYS_BY_NAME[k].default is None)])  # None: the preset
 def test_choice_keys(key, value):
     _refused(key, value, repr(value), "allowed values are")
 

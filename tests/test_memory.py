@@ -37,7 +37,7 @@ def test_repeated_pipeline_solves_keep_memory_flat():
         assert r.converged
         del r
     gc.collect()
-    # One solve of this mesh (529 vertices) creates ~1 MB of result arrays (fields, stresses,
+    # One solve of this mesh (the fast preset's) creates ~1 MB of result arrays (fields, stresses,
     # profiles); 40 of them leaked would be ~40 MB. 4 MB allows allocator slack only.
     assert rss_mib() - before < 4.0
 
@@ -45,8 +45,7 @@ def test_repeated_pipeline_solves_keep_memory_flat():
 def test_repeated_core_solves_keep_memory_flat():
     eye_shape, lens_shape, tau = SCENE.eye_shape(), SCENE.lens_shape(), SCENE.thickness()
     grid = list(P.lens_grid(lens_shape.R_lens, SCENE["solver.lens_grid_step"]))
-    key = (eye_shape, SCENE["mesh.size"], SCENE["mesh.interior_size"], SCENE["mesh.lens_zone"])
-    model = P._eye_model(*key, SCENE["eye.nu"], None)
+    model = P._eye_model(*P.eye_model_key(SCENE))
     lens_opt, opt = P.lens_options(SCENE), P.coupling_options(SCENE)
 
     def once():
