@@ -20,7 +20,7 @@ deps:
 $(VENV)/.stamp-venv:
 	$(PYTHON) -m venv $(VENV)
 	$(PIP) install -q --upgrade pip
-	$(PIP) install -q "scikit-build-core>=0.10" "pybind11>=2.12" numpy scipy gmsh matplotlib meshio pytest hypothesis
+	$(PIP) install -q "scikit-build-core>=0.10" "pybind11>=2.12" numpy scipy gmsh matplotlib meshio pytest hypothesis "dask[distributed]"
 	touch $@
 
 venv: deps $(VENV)/.stamp-venv

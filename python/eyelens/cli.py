@@ -124,6 +124,43 @@ def cmd_scene(a):
     return 0
 
 
+def cmd_sweep(a):
+    from . import sweep as sw
+    from .plots.sweep import plot_sweep
+
+    target = Path(a.sweep)
+    if target.is_dir():  # an existing output folder: draw it
+        if not a.plot:
+            raise ParameterError(f"{a.sweep!r} is a folder: give --plot to draw an existing sweep output")
+        meta, rows = sw.load_output(target)
+        print("wrote " + ", ".join(str(p) for p in plot_sweep(meta, rows, target)))
+        return 0
+    spec = sw.load_sweep(target, overrides=parse_set(a.set))
+    out = Path(a.out or Path("out/sweeps") / target.stem)
+    print(f"eyelens sweep: {target} ({len(spec.cases)} cases) -> {out}", file=sys.stderr)
+    with sw.executor_for(a.dask, a.workers) as ex:
+        run = sw.run_sweep(spec, out, executor=ex, workers=a.workers, retry_failed=a.retry_failed)
+    print(f"{len(run.rows)} cases ({run.computed} computed now, {run.skipped} earlier): {run.failed} failed, "
+          f"{run.not_converged} not converged; table {out / 'table.csv'}")
+    if a.plot:
+        meta, rows = sw.load_output(out)
+        print("wrote " + ", ".join(str(p) for p in plot_sweep(meta, rows, out)))
+    return EXIT_SOLVER if run.failed else EXIT_NOT_CONVERGED if run.not_converged else 0
+
+
+def cmd_fit(a):
+    from . import fit, sweep as sw
+
+    print(f"eyelens fit: {a.lenses} on eye {a.eye} -> {a.out}", file=sys.stderr)
+    with sw.executor_for(a.dask, a.workers) as ex:
+        rep = fit.fit(a.eye, a.lenses, a.out, weights=a.weights, overrides=parse_set(a.set),
+                      executor=ex, workers=a.workers)
+    for i, r in enumerate(rep.ranked, 1):
+        print(f"  {i:2d}. {r.name:<24s} score {r.score:.3f}")
+    print(f"wrote {rep.report}")
+    return EXIT_SOLVER if rep.unranked else 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="eyelens", description=(
         "Soft contact lens on the open eye: the Maki-Ross lens coupled to an axisymmetric "
@@ -155,10 +192,40 @@ def build_parser() -> argparse.ArgumentParser:
     pp.add_argument("--workers", type=int, default=2, help="parallel processes (default: %(default)s)")
     pp.set_defaults(func=cmd_paper)
 
+    w = sub.add_parser("sweep", help="run a parameter sweep (parallel, resumable) and write its table",
+                       description="Run every case of a sweep file (docs/sweeps.md) on local processes or "
+                                   "Dask; finished cases are kept, so a rerun resumes. Writes cases/<id>/, "
+                                   "table.csv and, with --plot, the headline outputs against each swept key. "
+                                   "Exit status 4 if a case failed, 3 if one did not converge.")
+    w.add_argument("sweep", help="sweep TOML file, or (with --plot) an existing sweep output folder")
+    w.add_argument("--out", help="output folder (default: out/sweeps/<sweep file name>)")
+    _parallel_args(w)
+    w.add_argument("--plot", action="store_true", help="draw sweep_<key>.png for each swept key")
+    w.add_argument("--retry-failed", action="store_true", help="rerun cases recorded as failed")
+    w.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a key of the base scene")
+    w.set_defaults(func=cmd_sweep)
+
+    f = sub.add_parser("fit", help="rank a catalogue of lenses on one eye and write a report",
+                       description="Run each lens of a catalogue (docs/sweeps.md) on the eye as a sweep and "
+                                   "write report.md, ranking.csv and figures. Exit status 4 if a lens failed.")
+    f.add_argument("--eye", required=True, help="eye preset (flat_cornea, average, steep_cornea, flat_sclera) or scene file")
+    f.add_argument("--lenses", required=True, metavar="CATALOGUE.toml", help="lens catalogue")
+    f.add_argument("--out", default="out/fit", help="output folder (default: %(default)s)")
+    f.add_argument("--weights", metavar="NAME=W,...", help="criterion weights, e.g. S_eff_max=2,p_edge=0")
+    _parallel_args(f)
+    f.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a key of the eye scene, "
+                   "e.g. --set eye.model=rigid")
+    f.set_defaults(func=cmd_fit)
+
     s = sub.add_parser("scene", help="print the scene-key reference, or validate scene files")
     s.add_argument("--check", nargs="+", metavar="SCENE", help="validate these scene files")
     s.set_defaults(func=cmd_scene)
     return p
+
+
+def _parallel_args(p):
+    p.add_argument("--workers", type=int, help="local worker processes, 0 = this process (default: the cores)")
+    p.add_argument("--dask", metavar="ADDRESS|local", help="run on a Dask scheduler, or on a new LocalCluster")
 
 
 def main(argv=None) -> int:

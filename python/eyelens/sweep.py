@@ -1,0 +1,846 @@
+"""Parameter sweeps: many scenes, run in parallel, resumable, one table row per case.
+
+A sweep file (TOML) names a base scene and the scene keys to vary::
+
+    description = "E_lens on the average eye"
+    base = "../baseline.toml"          # a scene file relative to this file, or an inline [base] table
+    outputs = ["S_eff_max", "p_min"]   # optional: headline outputs for --plot
+
+    [grid]                             # Cartesian product of every list
+    "lens.E" = {logspace = [0.1, 10, 9]}
+    "eye.shape" = ["average", "flat_cornea"]
+
+    [zip]                              # equal-length lists, varied together
+    "lens.K" = [0.84, 0.87, 0.90]
+    "lens.z_lens" = [-0.3857, -0.3630, -0.3405]
+
+``[[zip]]`` (an array of tables) gives several zipped groups, crossed with each other and
+with the grid. Ranges: ``{linspace = [a, b, n]}`` (n evenly spaced values from a to b) and
+``{logspace = [a, b, n]}`` (n values from a to b evenly spaced in log: the endpoints are the
+values themselves, not exponents as in numpy.logspace).
+
+Each case gets a stable id, a hash of its resolved scene, so a rerun recognises finished
+cases. The output folder holds ``sweep.json`` (the case list), one folder ``cases/<id>/`` per
+finished case (the result folder of :meth:`Result.save` plus ``row.json``; a failed case has
+``row.json`` and ``traceback.txt`` only) and ``table.csv`` (``table.parquet`` too when pyarrow
+is importable). A case folder appears in one atomic rename, so a killed sweep never leaves a
+half-written case; ``row.json`` files are the truth and the table is regenerated from them.
+"""
+from __future__ import annotations
+
+import csv
+import fcntl
+import hashlib
+import io
+import itertools
+import json
+import math
+import multiprocessing
+import os
+import shutil
+import sys
+import tempfile
+import threading
+import time
+import tomllib
+import traceback
+from collections import deque
+from contextlib import contextmanager
+from concurrent.futures import FIRST_COMPLETED, BrokenExecutor, Executor, Future, ProcessPoolExecutor, wait
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable, Iterable, Sequence
+
+from .errors import ParameterError
+from .scene import KEYS_BY_NAME, Scene, _flatten, _unflatten
+
+RANGE_KINDS = ("linspace", "logspace")
+TOP_LEVEL = ("description", "base", "grid", "zip", "outputs")
+STATUSES = ("ok", "not_converged", "failed")
+TEXT_COLUMNS = ("id", "status", "error_type", "error", "stop_reason")  # never parsed as numbers
+LEAD_COLUMNS = ("index", "id")
+STATUS_COLUMNS = ("status", "error_type", "error", "time_s")
+# Headline numbers first in the table, in this order; the others follow alphabetically.
+HEADLINE = ("converged", "iterations", "stop_reason", "Sigma", "p0", "p_min", "r_p_min", "p_max",
+            "p_edge", "R_lens_edge", "un_max_inward_center", "un_max_outward_limbus",
+            "un_max_inward_edge", "un_abs_max", "u_max", "S_abs_max", "S_eff_max")
+
+
+# -- cases -------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Case:
+    """One scene of a sweep.
+
+    Attributes
+    ----------
+    index : position in the sweep (the table's row order).
+    id : 12 hex digits of the SHA-256 of the resolved scene (see :func:`case_id`).
+    params : the swept keys and their values for this case (labels only; the scene is the truth).
+    scene : the resolved scene as a nested dict (what the case runs).
+    """
+
+    index: int
+    id: str
+    params: dict
+    scene: dict
+
+    def to_json(self) -> dict:
+        return {"index": self.index, "id": self.id, "params": self.params}
+
+
+def case_id(scene_dict: dict) -> str:
+    """Stable id of a resolved scene: equal scenes get equal ids, in any process, on any run."""
+    text = json.dumps(scene_dict, sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(text.encode()).hexdigest()[:12]
+
+
+def cache_key(scene_dict: dict) -> str:
+    """What the solver's in-process mesh and factorization caches depend on.
+
+    Cases with equal keys reuse one factorization in a worker; the rigid eye has none. A
+    homogeneous eye's modulus only scales the factorized unit-modulus matrix, so it is left out.
+    """
+    flat = _flatten(scene_dict)
+    if flat.get("eye.model") == "rigid":
+        return "rigid"
+    hetero = flat.get("eye.E") == "heterogeneous"
+    keep = {k: v for k, v in flat.items() if k.startswith(("eye.", "mesh.", "accuracy"))
+            and (hetero or (k != "eye.E" and not k.startswith("eye.heterogeneous.")))}
+    return json.dumps(keep, sort_keys=True)
+
+
+@dataclass
+class Sweep:
+    """A validated sweep: the base scene, the swept keys and the cases (see the module doc)."""
+
+    base: Scene
+    params: list[str]
+    cases: list[Case]
+    description: str = ""
+    outputs: list[str] = field(default_factory=list)
+    source: str = ""
+
+    @staticmethod
+    def build(base: Scene | dict | None = None, grid: dict | None = None,
+              zips: Sequence[dict] | dict | None = None, description: str = "",
+              outputs: Sequence[str] = (), source: str = "") -> "Sweep":
+        """Cases from a base scene, a grid ``{key: values}`` and zipped groups ``[{key: values}]``."""
+        base = base if isinstance(base, Scene) else Scene(base or {})
+        grid = _axes("grid", grid or {})
+        if isinstance(zips, dict):
+            zips = [zips]
+        groups = [_zip_group(f"zip[{i}]" if len(zips) > 1 else "zip", z) for i, z in enumerate(zips or [])]
+        params = list(grid)
+        for g in groups:
+            params += list(g[0]) if g else []
+        dup = sorted({k for k in params if params.count(k) > 1})
+        if dup:
+            raise ParameterError(f"sweep: key {dup[0]!r} is swept twice (in [grid] and [zip], or in two zip groups)")
+        factors = [[{k: v} for v in vals] for k, vals in grid.items()] + groups
+        cases, seen = [], {}
+        for i, combo in enumerate(itertools.product(*factors) if factors else [()]):
+            params_i = {k: v for part in combo for k, v in part.items()}
+            scene = _case_scene(base, params_i)
+            d = scene.to_dict()
+            cid = case_id(d)
+            if cid in seen:
+                raise ParameterError(
+                    f"sweep: cases {seen[cid]} and {params_i} are the same scene (id {cid}); "
+                    "remove the duplicate value")
+            seen[cid] = params_i
+            cases.append(Case(i, cid, params_i, d))
+        for name in outputs:
+            if not isinstance(name, str):
+                raise ParameterError(f"sweep outputs: {name!r} is not a name of a summary number")
+        return Sweep(base, params, cases, description, list(outputs), source)
+
+    def to_json(self) -> dict:
+        return {"description": self.description, "source": self.source, "params": self.params,
+                "outputs": self.outputs, "base": self.base.to_dict(resolved=False),
+                "cases": [c.to_json() for c in self.cases]}
+
+
+def load_sweep(path, overrides: dict | None = None) -> Sweep:
+    """Read and validate a sweep file; ``overrides`` (dotted keys) are applied to the base scene."""
+    p = Path(path)
+    try:
+        data = tomllib.loads(p.read_text())
+    except FileNotFoundError:
+        raise ParameterError(f"sweep file {str(p)!r} does not exist") from None
+    except tomllib.TOMLDecodeError as e:
+        raise ParameterError(f"sweep file {str(p)!r} is not valid TOML: {e}") from None
+    return sweep_from_dict(data, base_dir=p.parent, overrides=overrides, source=str(p))
+
+
+def sweep_from_dict(data: dict, base_dir=".", overrides: dict | None = None, source: str = "") -> Sweep:
+    unknown = sorted(set(data) - set(TOP_LEVEL))
+    if unknown:
+        raise ParameterError(f"sweep file: unknown entry {unknown[0]!r}; allowed: {', '.join(TOP_LEVEL)}")
+    base = data.get("base", {})
+    if isinstance(base, str):
+        base_path = Path(base_dir) / base
+        base_scene = Scene.from_toml(base_path)
+    elif isinstance(base, dict):
+        base_scene = Scene(base)
+    else:
+        raise ParameterError(f"sweep base = {base!r}: expected a scene file path or a [base] table")
+    if overrides:
+        base_scene = base_scene.replace(**overrides)
+    if "grid" not in data and "zip" not in data:
+        raise ParameterError("sweep file: nothing to vary; add a [grid] or [zip] table")
+    for name in ("grid", "zip"):
+        v = data.get(name)
+        if v is not None and not isinstance(v, (dict, list)):
+            raise ParameterError(f"sweep {name} = {v!r}: expected a table")
+    outputs = data.get("outputs", [])
+    if not isinstance(outputs, list):
+        raise ParameterError(f"sweep outputs = {outputs!r}: expected a list of summary names")
+    desc = data.get("description", "")
+    return Sweep.build(base_scene, data.get("grid"), data.get("zip"), str(desc), outputs, source)
+
+
+def _is_range(v) -> bool:
+    return isinstance(v, dict) and len(v) >= 1 and set(v) <= set(RANGE_KINDS)
+
+
+def _leaves(section: str, table: dict) -> dict:
+    """Flatten nested TOML tables (``[grid.lens] E = [...]``) but keep range tables whole."""
+    out = {}
+    for k, v in table.items():
+        name = k if not section else f"{section}.{k}"
+        if isinstance(v, dict) and not _is_range(v) and name not in KEYS_BY_NAME:
+            out.update(_leaves(name, v))
+        else:
+            out[name] = v
+    return out
+
+
+def _axes(section: str, table: dict) -> dict:
+    if not isinstance(table, dict):
+        raise ParameterError(f"sweep [{section}]: expected a table of scene keys")
+    axes = {}
+    for key, v in _leaves("", table).items():
+        where = f"{section}.{key}"
+        if key not in KEYS_BY_NAME:
+            raise ParameterError(f"sweep {where}: unknown scene key {key!r}; see docs/scene.md for the keys")
+        axes[key] = _values(where, v)
+    return axes
+
+
+def _zip_group(section: str, table: dict) -> list[dict]:
+    axes = _axes(section, table)
+    if not axes:
+        raise ParameterError(f"sweep [{section}]: empty; give at least one key")
+    lengths = {k: len(v) for k, v in axes.items()}
+    if len(set(lengths.values())) > 1:
+        desc = ", ".join(f"{k} has {n}" for k, n in lengths.items())
+        raise ParameterError(f"sweep [{section}]: zipped lists must have equal lengths ({desc})")
+    n = next(iter(lengths.values()))
+    return [{k: axes[k][i] for k in axes} for i in range(n)]
+
+
+def _values(where: str, v) -> list:
+    if _is_range(v):
+        if len(v) != 1:
+            raise ParameterError(f"sweep {where}: give one of {RANGE_KINDS}, not several")
+        kind, spec = next(iter(v.items()))
+        return _range(f"{where}.{kind}", kind, spec)
+    if isinstance(v, dict):
+        raise ParameterError(f"sweep {where} = {v!r}: expected a list or {{linspace|logspace = [a, b, n]}}")
+    if not isinstance(v, list):
+        raise ParameterError(f"sweep {where} = {v!r}: expected a list of values or a range")
+    if not v:
+        raise ParameterError(f"sweep {where}: empty list; give at least one value")
+    return list(v)
+
+
+def _range(where: str, kind: str, spec) -> list[float]:
+    if not isinstance(spec, list) or len(spec) != 3:
+        raise ParameterError(f"sweep {where} = {spec!r}: expected [a, b, n]")
+    a, b, n = spec
+    for name, x in (("a", a), ("b", b)):
+        if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x):
+            raise ParameterError(f"sweep {where}: {name} = {x!r} must be a finite number")
+    if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+        raise ParameterError(f"sweep {where}: n = {n!r} must be an integer >= 1")
+    if kind == "logspace" and (a <= 0 or b <= 0):
+        raise ParameterError(f"sweep {where}: a = {a}, b = {b} must be > 0 (the endpoints, not exponents)")
+    if n == 1:
+        return [float(a)]
+    t = [i / (n - 1) for i in range(n)]
+    if kind == "linspace":
+        vals = [a + (b - a) * s for s in t]
+    else:
+        vals = [math.exp(math.log(a) + (math.log(b) - math.log(a)) * s) for s in t]
+    vals[0], vals[-1] = float(a), float(b)  # exact endpoints, whatever the rounding
+    return [float(f"{x:.12g}") for x in vals]  # short, reproducible values in ids and tables
+
+
+def _case_scene(base: Scene, params: dict) -> Scene:
+    try:
+        return base.replace(**params)
+    except ParameterError as e:
+        raise ParameterError(f"sweep case {params}: {e}") from None
+
+
+# -- running one case (in a worker) -------------------------------------------------------------
+_SOLVE_LOCK = threading.Lock()
+
+
+def solve_case(scene: Scene):
+    """The default case function: :func:`eyelens.solve`.
+
+    The pipeline's cached eye models are shared by the threads of one process (the modulus is
+    set on the shared model before each solve), so threads take turns; processes are unaffected.
+    """
+    from .pipeline import solve
+
+    with _SOLVE_LOCK:
+        return solve(scene)
+
+
+def flatten_summary(summary: dict) -> dict:
+    """summary.json as one flat row: nested dicts (``stages_s``) become ``stages_s.<name>``."""
+    out = {}
+    for k, v in summary.items():
+        if k == "scene":
+            continue
+        if isinstance(v, dict):
+            out.update({f"{k}.{kk}": vv for kk, vv in _flatten(v).items()})
+        elif isinstance(v, (bool, int, float, str)) or v is None:
+            out[k] = v
+        elif hasattr(v, "item"):
+            out[k] = v.item()
+    return out
+
+
+def execute_case(case_fn: Callable, case: dict, out: str) -> dict:
+    """Run one case and commit its folder ``cases/<id>/`` atomically; return its row.
+
+    Errors of the case (any exception) are recorded in the row; the sweep goes on.
+    """
+    t0 = time.perf_counter()
+    row = {"index": case["index"], "id": case["id"], **case["params"]}
+    result, tb = None, None
+    try:
+        result = case_fn(Scene(case["scene"]))
+        status = "ok" if result.converged else "not_converged"
+        row.update(status=status, error_type="", error="" if status == "ok" else
+                   str(result.summary.get("stop_reason", "")))
+    except Exception as e:  # the case failed; record why and go on
+        row.update(status="failed", error_type=type(e).__name__, error=str(e).splitlines()[0] if str(e) else "")
+        tb = traceback.format_exc()
+    row["time_s"] = time.perf_counter() - t0
+    if result is not None:
+        row.update(flatten_summary(result.summary))
+    commit_case(Path(out), case["id"], row, result=result, tb=tb)
+    return row
+
+
+def commit_case(out: Path, cid: str, row: dict, result=None, tb: str | None = None):
+    """Write ``cases/<id>/`` (result, row.json, traceback) in a staging folder, then rename it."""
+    cases = out / "cases"
+    cases.mkdir(parents=True, exist_ok=True)
+    stage = Path(tempfile.mkdtemp(prefix=".stage-", dir=cases))
+    try:
+        folder = stage / cid
+        if result is not None:
+            result.save(folder)
+        else:
+            folder.mkdir()
+        if tb:
+            (folder / "traceback.txt").write_text(tb)
+        _write_atomic(folder / "row.json", json.dumps(row, indent=1, default=_json_default) + "\n")
+        target = cases / cid
+        if target.exists():  # a retried case replaces its old folder
+            old = cases / f".old-{cid}-{os.getpid()}"
+            os.replace(target, old)
+            os.replace(folder, target)
+            shutil.rmtree(old, ignore_errors=True)
+        else:
+            os.replace(folder, target)
+        _fsync_dir(cases)
+    finally:
+        shutil.rmtree(stage, ignore_errors=True)
+
+
+def _json_default(o):
+    if hasattr(o, "item"):
+        return o.item()
+    if hasattr(o, "tolist"):
+        return o.tolist()
+    raise TypeError(f"not JSON serialisable: {type(o).__name__}")
+
+
+def _write_atomic(path: Path, text: str):
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.{threading.get_ident()}.tmp")
+    with open(tmp, "w") as f:
+        f.write(text)
+        f.flush()
+        os.fsync(f.fileno())
+    os.replace(tmp, path)
+
+
+def _fsync_dir(path: Path):
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
+# -- the output folder --------------------------------------------------------------------------
+class SweepFolder:
+    """The output folder of a sweep: lock, case list, finished rows, the table."""
+
+    def __init__(self, out):
+        self.out = Path(out)
+        self.cases_dir = self.out / "cases"
+        self._lock_file = None
+
+    def lock(self):
+        """One sweep at a time per folder: a second run would compute the same cases twice."""
+        self.out.mkdir(parents=True, exist_ok=True)
+        f = open(self.out / ".lock", "w")
+        try:
+            fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            f.close()
+            raise ParameterError(f"--out {str(self.out)!r}: another sweep is running in this folder") from None
+        self._lock_file = f
+        for stale in self.cases_dir.glob(".stage-*"):  # left by a killed run: never committed
+            shutil.rmtree(stale, ignore_errors=True)
+        for stale in self.cases_dir.glob(".old-*"):
+            shutil.rmtree(stale, ignore_errors=True)
+
+    def unlock(self):
+        if self._lock_file:
+            self._lock_file.close()
+            self._lock_file = None
+
+    def write_sweep(self, sweep: Sweep):
+        _write_atomic(self.out / "sweep.json", json.dumps(sweep.to_json(), indent=1) + "\n")
+
+    def read_sweep(self) -> dict:
+        p = self.out / "sweep.json"
+        if not p.exists():
+            raise ParameterError(f"{str(self.out)!r} is not a sweep output folder (no sweep.json)")
+        return json.loads(p.read_text())
+
+    def row(self, cid: str) -> dict | None:
+        p = self.cases_dir / cid / "row.json"
+        try:
+            return json.loads(p.read_text())
+        except (FileNotFoundError, json.JSONDecodeError):
+            return None
+
+    def rows(self, ids: Iterable[str]) -> dict[str, dict]:
+        return {cid: r for cid in ids if (r := self.row(cid)) is not None}
+
+    def write_table(self, rows: list[dict], params: Sequence[str], parquet: bool = False) -> Path:
+        """table.csv (and table.parquet) from rows, written atomically, rows in case order."""
+        rows = sorted(rows, key=lambda r: r["index"])
+        cols = table_columns(rows, params)
+        buf = io.StringIO()
+        w = csv.DictWriter(buf, fieldnames=cols, extrasaction="ignore", lineterminator="\n")
+        w.writeheader()
+        for r in rows:
+            w.writerow({k: _csv_value(r.get(k)) for k in cols})
+        path = self.out / "table.csv"
+        _write_atomic(path, buf.getvalue())
+        if parquet:
+            _write_parquet(self.out / "table.parquet", rows, cols)
+        return path
+
+
+def table_columns(rows: list[dict], params: Sequence[str]) -> list[str]:
+    lead = list(LEAD_COLUMNS) + list(params) + list(STATUS_COLUMNS)
+    seen = {k for r in rows for k in r} - set(lead)
+    head = [k for k in HEADLINE if k in seen]
+    return lead + head + sorted(seen - set(head))
+
+
+def _csv_value(v):
+    if v is None:
+        return ""
+    if isinstance(v, float):
+        return repr(v)
+    return v
+
+
+def _write_parquet(path: Path, rows: list[dict], cols: list[str]):
+    try:
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+    except ImportError:
+        return
+    data = {c: [r.get(c) for r in rows] for c in cols}
+    tmp = path.with_name(f".{path.name}.tmp")
+    pq.write_table(pa.table(data), tmp)
+    os.replace(tmp, path)
+
+
+def read_table(path) -> list[dict]:
+    """table.csv back as dicts of typed values (numbers, booleans, strings; empty -> None)."""
+    with open(path, newline="") as f:
+        return [{k: v if k in TEXT_COLUMNS else _parse(v) for k, v in r.items()} for r in csv.DictReader(f)]
+
+
+def _parse(v: str):
+    if v == "":
+        return None
+    if v in ("True", "False"):
+        return v == "True"
+    for t in (int, float):
+        try:
+            return t(v)
+        except ValueError:
+            pass
+    return v
+
+
+# -- executors: lanes with cache affinity ------------------------------------------------------
+class InlineExecutor(Executor):
+    """Runs each task at submission, in this process (``--workers 0``; debugging, tests)."""
+
+    def submit(self, fn, /, *args, **kwargs):
+        f = Future()
+        try:
+            f.set_result(fn(*args, **kwargs))
+        except BaseException as e:  # handed to the caller through the future, like a pool would
+            f.set_exception(e)
+        return f
+
+
+@dataclass
+class Lane:
+    """One worker's queue: cases that share a cache key go to the same lane.
+
+    ``depth`` tasks are in flight at once (one running, one queued hides the round trip);
+    ``factory`` rebuilds the executor after its worker process died.
+    """
+
+    executor: Executor
+    depth: int = 2
+    factory: Callable[[], Executor] | None = None
+    queue: deque = field(default_factory=deque)
+    in_flight: list = field(default_factory=list)  # cases, in submission order
+
+
+def _watch_parent():
+    """Worker initializer: exit when the sweep process dies, so a killed sweep stops at once
+    and no orphan goes on computing cases that the rerun will compute again."""
+    parent = multiprocessing.parent_process()
+    if parent is None:
+        return
+
+    def watch():
+        parent.join()
+        os._exit(1)
+
+    threading.Thread(target=watch, daemon=True).start()
+
+
+def local_lanes(n: int) -> list[Lane]:
+    """n single-process lanes (spawned, so nothing of the parent's state is shared)."""
+    ctx = multiprocessing.get_context("spawn")
+
+    def factory():
+        return ProcessPoolExecutor(max_workers=1, mp_context=ctx, initializer=_watch_parent)
+    return [Lane(factory(), depth=2, factory=factory) for _ in range(n)]
+
+
+def dask_lanes(client) -> list[Lane]:
+    """One lane per Dask worker, pinned to it (``client.get_executor(workers=...)``)."""
+    workers = sorted(client.scheduler_info()["workers"])
+    if not workers:
+        raise ParameterError("--dask: the cluster has no workers")
+    return [Lane(client.get_executor(workers=[w], allow_other_workers=False, pure=False), depth=2)
+            for w in workers]
+
+
+def plan(cases: Sequence[Case], n_lanes: int) -> list[deque]:
+    """Group cases by cache key (groups in order of first appearance) and cut the sequence into
+    n contiguous, nearly equal chunks: each key spans as few lanes as possible."""
+    groups: dict[str, list[Case]] = {}
+    for c in cases:
+        groups.setdefault(cache_key(c.scene), []).append(c)
+    seq = [c for g in groups.values() for c in g]
+    size, extra = divmod(len(seq), n_lanes)
+    out, start = [], 0
+    for i in range(n_lanes):
+        end = start + size + (1 if i < extra else 0)
+        out.append(deque(seq[start:end]))
+        start = end
+    return out
+
+
+# -- progress -----------------------------------------------------------------------------------
+class Progress:
+    """A one-line progress report on stderr: done, failed, rate and time left."""
+
+    def __init__(self, total: int, skipped: int, stream=None, enabled: bool = True):
+        self.total, self.skipped = total, skipped
+        self.done = self.failed = 0
+        self.stream = stream or sys.stderr
+        self.enabled = enabled
+        self.tty = getattr(self.stream, "isatty", lambda: False)()
+        self.t0 = time.perf_counter()
+        self._last = -1e9
+
+    def line(self) -> str:
+        el = time.perf_counter() - self.t0
+        n = self.skipped + self.done
+        rate = self.done / el if el > 0 else 0.0
+        left = self.total - n
+        eta = "nothing" if left == 0 else (_hms(left / rate) if rate > 0 else "?")
+        return (f"sweep: {n}/{self.total} done ({self.skipped} earlier), {self.failed} failed, "
+                f"{rate:.2f} cases/s, {_hms(el)} elapsed, {eta} left")
+
+    def update(self, ok: bool, force: bool = False):
+        self.done += 1
+        self.failed += 0 if ok else 1
+        self.draw(force)
+
+    def draw(self, force: bool = False):
+        if not self.enabled:
+            return
+        now = time.perf_counter()
+        every = 0.2 if self.tty else 5.0
+        if not force and now - self._last < every:
+            return
+        self._last = now
+        end = "\r" if self.tty else "\n"
+        self.stream.write(self.line().ljust(100 if self.tty else 0) + end)
+        self.stream.flush()
+
+    def close(self):
+        if self.enabled:
+            self._last = -1e9
+            self.draw(force=True)
+            if self.tty:
+                self.stream.write("\n")
+
+
+def _hms(s: float) -> str:
+    s = int(round(s))
+    return f"{s // 3600}:{s % 3600 // 60:02d}:{s % 60:02d}"
+
+
+# -- the driver ---------------------------------------------------------------------------------
+@dataclass
+class SweepRun:
+    """What :func:`run_sweep` did."""
+
+    out: Path
+    rows: list[dict]
+    computed: int
+    skipped: int
+    elapsed_s: float
+
+    @property
+    def failed(self) -> int:
+        return sum(r["status"] == "failed" for r in self.rows)
+
+    @property
+    def not_converged(self) -> int:
+        return sum(r["status"] == "not_converged" for r in self.rows)
+
+
+def run_sweep(sweep: Sweep | Sequence[Case], out, *, case_fn: Callable | None = None,
+              executor=None, workers: int | None = None, retry_failed: bool = False,
+              progress: bool = True, params: Sequence[str] | None = None,
+              table_every_s: float = 0.5) -> SweepRun:
+    """Run the cases that ``out`` does not have yet and write the table.
+
+    Parameters
+    ----------
+    sweep : a :class:`Sweep`, or a list of :class:`Case` (then ``params`` names the columns).
+    out : output folder (created; reused by reruns).
+    case_fn : ``case_fn(scene) -> Result``, picklable (a module-level function); default
+        :func:`solve_case`.
+    executor : None (``workers`` local processes), ``"inline"`` (this process), a
+        ``concurrent.futures.Executor`` (one queue, everything submitted at once), or a list of
+        :class:`Lane` (one queue per worker, cases sharing a mesh kept together).
+    workers : local processes when ``executor`` is None (default: the number of cores).
+    retry_failed : rerun cases recorded as failed (normally they count as done).
+    table_every_s : the table is regenerated at most this often while running, and at the end.
+    """
+    if isinstance(sweep, Sweep):
+        cases, params = sweep.cases, sweep.params
+    else:
+        cases, params = list(sweep), list(params or [])
+        sweep = Sweep(Scene(), list(params), list(cases))
+    case_fn = case_fn or solve_case
+    folder = SweepFolder(out)
+    folder.lock()
+    t0 = time.perf_counter()
+    try:
+        folder.write_sweep(sweep)
+        rows = folder.rows(c.id for c in cases)
+        if retry_failed:
+            rows = {k: r for k, r in rows.items() if r.get("status") != "failed"}
+        pending = [c for c in cases if c.id not in rows]
+        bar = Progress(len(cases), len(rows), enabled=progress)
+        computed = 0
+        if pending:
+            lanes, own = _lanes(executor, workers, len(pending))
+            finished = False
+            try:
+                computed = _drive(lanes, pending, case_fn, folder, rows, params, bar, table_every_s)
+                finished = True
+            finally:
+                if own:
+                    _shutdown(lanes, abort=not finished)
+        bar.close()
+        ordered = [rows[c.id] for c in cases if c.id in rows]
+        folder.write_table(ordered, params, parquet=True)
+        return SweepRun(folder.out, ordered, computed, len(cases) - len(pending), time.perf_counter() - t0)
+    finally:
+        folder.unlock()
+
+
+def _lanes(executor, workers, n_pending) -> tuple[list[Lane], bool]:
+    if executor is None:
+        n = workers if workers is not None else (os.cpu_count() or 1)
+        if n < 0:
+            raise ParameterError(f"--workers {n}: must be >= 0 (0 runs in this process)")
+        if n == 0:
+            return [Lane(InlineExecutor(), depth=1)], True
+        return local_lanes(max(1, min(n, n_pending))), True
+    if executor == "inline":
+        return [Lane(InlineExecutor(), depth=1)], True
+    if isinstance(executor, Executor):
+        return [Lane(executor, depth=1 << 30)], False
+    if isinstance(executor, (list, tuple)) and executor and all(isinstance(x, Lane) for x in executor):
+        return list(executor), False
+    raise ParameterError(f"executor = {executor!r}: expected None, 'inline', an Executor or a list of Lane")
+
+
+def _shutdown(lanes: list[Lane], abort: bool):
+    """Stop the lanes' workers: let idle ones exit, or (abort) terminate running ones; a case
+    cut short leaves only a staging folder, removed by the next run."""
+    for lane in lanes:
+        procs = list((getattr(lane.executor, "_processes", None) or {}).values())  # a pool's workers
+        lane.executor.shutdown(wait=not abort, cancel_futures=True)
+        if abort:
+            for p in procs:
+                if p.is_alive():
+                    p.terminate()
+
+
+def _drive(lanes, pending, case_fn, folder, rows, params, bar, table_every_s) -> int:
+    """Feed the lanes, commit rows as futures finish, steal work for idle lanes."""
+    for lane, q in zip(lanes, plan(pending, len(lanes))):
+        lane.queue = q
+    futures: dict[Future, tuple[Lane, Case]] = {}
+    out = str(folder.out)
+    computed, last_table = 0, time.perf_counter()
+
+    def submit(lane: Lane, case: Case):
+        f = lane.executor.submit(execute_case, case_fn, _task(case), out)
+        lane.in_flight.append(case)
+        futures[f] = (lane, case)
+
+    while True:
+        for lane in lanes:
+            while len(lane.in_flight) < lane.depth:
+                case = lane.queue.popleft() if lane.queue else _steal(lanes)
+                if case is None:
+                    break
+                submit(lane, case)
+        if not futures:
+            return computed
+        done, _ = wait(list(futures), timeout=1.0, return_when=FIRST_COMPLETED)
+        if not done:
+            bar.draw()
+        for f in done:
+            entry = futures.pop(f, None)
+            if entry is None:  # a casualty of a broken lane, already requeued
+                continue
+            lane, case = entry
+            err = f.exception()
+            if isinstance(err, BrokenExecutor) and lane.factory is not None:
+                case, row = _lane_broke(lane, futures, folder)
+            else:
+                lane.in_flight.remove(case)
+                row = f.result() if err is None else _infrastructure_failure(case, err, folder)
+            rows[case.id] = row
+            computed += 1
+            bar.update(row["status"] != "failed")
+        if time.perf_counter() - last_table >= table_every_s:
+            folder.write_table(list(rows.values()), params)
+            last_table = time.perf_counter()
+
+
+def _task(case: Case) -> dict:
+    return {"index": case.index, "id": case.id, "params": case.params, "scene": case.scene}
+
+
+def _steal(lanes: list[Lane]) -> Case | None:
+    """The last case of the longest queue: the end furthest from what its lane is running."""
+    victim = max(lanes, key=lambda ln: len(ln.queue))
+    return victim.queue.pop() if victim.queue else None
+
+
+def _lane_broke(lane: Lane, futures: dict, folder: SweepFolder) -> tuple[Case, dict]:
+    """The lane's worker process died. Its oldest in-flight case was running: record it as
+    failed, requeue the others and start a new worker."""
+    culprit = lane.in_flight[0]
+    for f, (ln, _) in list(futures.items()):
+        if ln is lane:
+            del futures[f]
+    lane.queue.extendleft(reversed(lane.in_flight[1:]))
+    lane.in_flight.clear()
+    lane.executor.shutdown(wait=False, cancel_futures=True)
+    lane.executor = lane.factory()
+    err = RuntimeError("the worker process died while running this case (a crash in native code, "
+                       "or killed, e.g. out of memory)")
+    return culprit, _infrastructure_failure(culprit, err, folder, kind="WorkerDied")
+
+
+def _infrastructure_failure(case: Case, err: BaseException, folder: SweepFolder, kind: str | None = None) -> dict:
+    row = {"index": case.index, "id": case.id, **case.params, "status": "failed",
+           "error_type": kind or type(err).__name__, "error": str(err).splitlines()[0] if str(err) else "",
+           "time_s": None}
+    commit_case(folder.out, case.id, row, tb="".join(traceback.format_exception(err)))
+    return row
+
+
+# -- reading an output folder -----------------------------------------------------------------
+def load_output(out) -> tuple[dict, list[dict]]:
+    """(sweep.json, rows of the finished cases in case order) of an output folder; rewrites the
+    table from the case folders, so it is current even after a crash."""
+    folder = SweepFolder(out)
+    meta = folder.read_sweep()
+    found = folder.rows(c["id"] for c in meta["cases"])
+    rows = [found[c["id"]] for c in meta["cases"] if c["id"] in found]
+    folder.write_table(rows, meta["params"], parquet=True)
+    return meta, rows
+
+
+@contextmanager
+def executor_for(dask: str | None, workers: int | None):
+    """What :func:`run_sweep` takes as ``executor``: None (local processes) or, with ``dask``
+    (a scheduler address, or ``"local"`` to start a ``distributed.LocalCluster`` of ``workers``
+    single-threaded processes), one lane per Dask worker."""
+    if not dask:
+        yield None
+        return
+    try:
+        from distributed import Client, LocalCluster
+    except ImportError:
+        raise ParameterError("--dask: the distributed package is not installed (pip install 'dask[distributed]')") from None
+    cluster = None
+    if dask == "local":
+        n = workers or os.cpu_count() or 1
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None)
+        client = Client(cluster)
+    else:
+        client = Client(dask)
+    try:
+        yield dask_lanes(client)
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()

@@ -1,0 +1,345 @@
+"""Sweeps: sweep-file parsing, resumable parallel execution, failures, Dask, the table.
+
+The execution tests inject ``fake_case``, a cheap stand-in for :func:`eyelens.solve` (smooth
+functions of the swept keys, optional sleep and marker files), so they test the execution
+layer in seconds; the end-to-end test runs real rigid-eye scenes.
+"""
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+import uuid
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from eyelens.errors import ParameterError, SolverError
+from eyelens.result import Result
+from eyelens.scene import Scene
+from eyelens.sweep import (Sweep, cache_key, case_id, load_output, load_sweep, plan, read_table,
+                           run_sweep, sweep_from_dict)
+
+ROOT = Path(__file__).resolve().parents[1]
+FAIL_E = 0.777  # fake_case raises for this lens modulus
+CRASH_E = 0.666  # fake_case kills its worker process for this one
+
+
+def fake_case(scene: Scene) -> Result:
+    """Summary numbers that are simple functions of lens.E and tau; a marker file per call."""
+    markers = os.environ.get("EYELENS_TEST_MARKERS")
+    E, tau = scene["lens.E"], scene["lens.thickness.tau"]
+    if markers:
+        Path(markers, f"{case_id(scene.to_dict())}.{os.getpid()}.{uuid.uuid4().hex}").touch()
+    time.sleep(float(os.environ.get("EYELENS_TEST_SLEEP", "0")))
+    if E == FAIL_E:
+        raise SolverError("no_root: injected failure")
+    if E == CRASH_E:
+        os._exit(13)
+    s = np.linspace(0, 0.7, 8)
+    summary = {"converged": E < 5.0, "iterations": int(3 + E), "stop_reason": "tolerance",
+               "S_eff_max": 1e-4 * E * tau / 100, "p_min": -4e-5 * E, "p_max": 3e-5 * E,
+               "stages_s": {"lens": 0.0, "eye_solve": 0.0}, "wall_s": 0.0}
+    return Result(scene=scene.to_dict(), summary=summary,
+                  lens={"s": s, "R": s * 1.01, "p": 3e-5 * E * np.cos(6 * s)})
+
+
+def _sweep(n_E=5, taus=(100.0,)):
+    return Sweep.build({}, grid={"lens.E": {"linspace": [0.1, 2.0, n_E]}, "lens.thickness.tau": list(taus)})
+
+
+def _write(tmp_path, text, name="s.toml"):
+    p = tmp_path / name
+    p.write_text(textwrap.dedent(text))
+    return p
+
+
+# -- parsing ---------------------------------------------------------------------------------
+def test_grid_is_the_cartesian_product_in_order(tmp_path):
+    sw = load_sweep(_write(tmp_path, """
+        [grid]
+        "lens.E" = [0.1, 0.2, 0.4]
+        "eye.shape" = ["average", "flat_cornea"]
+    """))
+    assert sw.params == ["lens.E", "eye.shape"]
+    assert [c.params for c in sw.cases] == [{"lens.E": e, "eye.shape": s} for e in (0.1, 0.2, 0.4)
+                                            for s in ("average", "flat_cornea")]
+    assert [c.index for c in sw.cases] == list(range(6))
+    for c in sw.cases:  # the case runs what its params say
+        assert Scene(c.scene)["lens.E"] == c.params["lens.E"]
+        assert Scene(c.scene)["eye.shape"] == c.params["eye.shape"]
+
+
+def test_zip_groups_vary_together_and_cross_the_grid(tmp_path):
+    sw = load_sweep(_write(tmp_path, """
+        [[zip]]
+        "lens.K" = [0.84, 0.90]
+        "lens.z_lens" = [-0.3857, -0.3405]
+        [[zip]]
+        "lens.E" = [0.1, 0.2]
+        "lens.nu" = [0.4, 0.49]
+        [grid.lens.thickness]
+        tau = [80, 100, 120]
+    """))
+    assert len(sw.cases) == 2 * 2 * 3
+    pairs = {(c.params["lens.K"], c.params["lens.z_lens"]) for c in sw.cases}
+    assert pairs == {(0.84, -0.3857), (0.90, -0.3405)}
+    assert {(c.params["lens.E"], c.params["lens.nu"]) for c in sw.cases} == {(0.1, 0.4), (0.2, 0.49)}
+    assert {c.params["lens.thickness.tau"] for c in sw.cases} == {80, 100, 120}
+
+
+def test_ranges():
+    sw = Sweep.build({}, grid={"lens.E": {"logspace": [0.1, 10, 5]}, "lens.thickness.tau": {"linspace": [70, 150, 3]}})
+    E = sorted({c.params["lens.E"] for c in sw.cases})
+    tau = sorted({c.params["lens.thickness.tau"] for c in sw.cases})
+    # Values are rounded to 12 significant digits so ids are short and reproducible.
+    np.testing.assert_allclose(E, [0.1, 10 ** -0.5, 1.0, 10 ** 0.5, 10.0], rtol=1e-11)
+    assert tau == [70.0, 110.0, 150.0]
+    one = Sweep.build({}, grid={"lens.E": {"linspace": [0.3, 9.0, 1]}})
+    assert [c.params["lens.E"] for c in one.cases] == [0.3]
+
+
+def test_base_file_relative_to_the_sweep_file_and_overrides(tmp_path):
+    (tmp_path / "scenes").mkdir()
+    (tmp_path / "scenes" / "b.toml").write_text("[eye]\nE = 0.5\n")
+    sub = tmp_path / "sweeps"
+    sub.mkdir()
+    sw = load_sweep(_write(sub, 'base = "../scenes/b.toml"\n[grid]\n"lens.E" = [0.1, 0.2]\n'),
+                    overrides={"accuracy": "fast"})
+    assert all(Scene(c.scene)["eye.E"] == 0.5 and c.scene["accuracy"] == "fast" for c in sw.cases)
+    inline = sweep_from_dict({"base": {"eye": {"E": 0.5}}, "grid": {"lens.E": [0.1]}})
+    assert Scene(inline.cases[0].scene)["eye.E"] == 0.5
+
+
+def test_case_ids_are_stable_and_distinct():
+    a, b = _sweep(), _sweep()
+    assert [c.id for c in a.cases] == [c.id for c in b.cases]
+    assert len({c.id for c in a.cases}) == len(a.cases)
+    # The id is the resolved scene's: an explicit default is the same case.
+    assert case_id(Scene({"lens": {"E": 0.1}}).to_dict()) == case_id(Scene().to_dict())
+
+
+@pytest.mark.parametrize("text, names", [
+    ('[grid]\n"lens.EE" = [0.1]\n', ["grid.lens.EE", "unknown scene key"]),
+    ('[zip]\n"lens.K" = [0.84, 0.9]\n"lens.z_lens" = [-0.3857]\n', ["lens.K has 2", "lens.z_lens has 1"]),
+    ('[grid]\n"lens.E" = []\n', ["grid.lens.E", "empty"]),
+    ('[grid]\n"lens.E" = {linspace = [0.1, 1, 0]}\n', ["grid.lens.E.linspace", "n = 0"]),
+    ('[grid]\n"lens.E" = {linspace = [0.1, 1, 2.5]}\n', ["grid.lens.E.linspace", "n = 2.5"]),
+    ('[grid]\n"lens.E" = {linspace = [0.1, 1]}\n', ["grid.lens.E.linspace", "[a, b, n]"]),
+    ('[grid]\n"lens.E" = {logspace = [0, 1, 3]}\n', ["grid.lens.E.logspace", "> 0"]),
+    ('[grid]\n"lens.E" = {geomspace = [0.1, 1, 3]}\n', ["grid.lens.E", "expected a list"]),
+    ('[grid]\n"lens.E" = 0.1\n', ["grid.lens.E", "expected a list"]),
+    ('[grid]\n"lens.E" = [0.1, -1.0]\n', ["lens.E = -1.0", "allowed range"]),
+    ('[grid]\n"lens.E" = [0.1]\n[zip]\n"lens.E" = [0.2]\n', ["'lens.E' is swept twice"]),
+    ('[grid]\n"lens.E" = [0.1, 0.2, 0.1]\n', ["{'lens.E': 0.1}", "same scene"]),
+    ('[grids]\n"lens.E" = [0.1]\n', ["unknown entry 'grids'"]),
+    ('description = "nothing"\n', ["nothing to vary"]),
+    ('base = "missing.toml"\n[grid]\n"lens.E" = [0.1]\n', ["missing.toml", "does not exist"]),
+    ('[grid]\n"lens.E" = [0.1\n', ["not valid TOML"]),
+])
+def test_bad_sweep_files_name_the_problem(tmp_path, text, names):
+    with pytest.raises(ParameterError) as e:
+        load_sweep(_write(tmp_path, text))
+    for n in names:
+        assert n in str(e.value)
+
+
+def test_plan_keeps_cache_groups_together():
+    sw = Sweep.build({}, grid={"eye.shape": ["average", "flat_cornea", "steep_cornea"], "lens.E": [0.1, 0.2, 0.4, 0.8]})
+    # A homogeneous eye's modulus and the lens do not change the factorization.
+    assert cache_key(sw.cases[0].scene) == cache_key(sw.cases[3].scene)
+    assert cache_key(sw.cases[0].scene) != cache_key(sw.cases[4].scene)
+    lanes = plan(sw.cases, 3)
+    assert sum(map(len, lanes)) == 12 and {len(q) for q in lanes} == {4}
+    for q in lanes:  # 12 cases, 3 eyes, 3 lanes: one eye per lane
+        assert len({cache_key(c.scene) for c in q}) == 1
+    assert cache_key(Scene({"eye": {"model": "rigid", "shape": "flat_cornea"}}).to_dict()) == "rigid"
+
+
+# -- execution -------------------------------------------------------------------------------
+def _table_without_times(path):
+    rows = read_table(path)
+    return [{k: v for k, v in r.items() if k != "time_s"} for r in rows]
+
+
+def test_run_writes_cases_and_a_consistent_table(tmp_path):
+    sw = _sweep(n_E=4, taus=(80.0, 120.0))
+    run = run_sweep(sw, tmp_path / "o", case_fn=fake_case, workers=0, progress=False)
+    assert run.computed == 8 and run.skipped == 0
+    rows = read_table(tmp_path / "o" / "table.csv")
+    assert [r["index"] for r in rows] == list(range(8))
+    for r, c in zip(rows, sw.cases):
+        assert r["id"] == c.id and r["lens.E"] == c.params["lens.E"]
+        assert r["S_eff_max"] == pytest.approx(1e-4 * r["lens.E"] * r["lens.thickness.tau"] / 100, rel=1e-15)
+        assert r["status"] == "ok" and r["stages_s.lens"] == 0.0  # flattened stages_s
+        saved = Result.load(tmp_path / "o" / "cases" / c.id)
+        assert saved.summary["S_eff_max"] == r["S_eff_max"]
+    again = run_sweep(sw, tmp_path / "o", case_fn=fake_case, workers=0, progress=False)
+    assert again.computed == 0 and again.skipped == 8
+
+
+def test_failing_case_is_recorded_and_the_others_finish(tmp_path):
+    sw = Sweep.build({}, grid={"lens.E": [0.1, FAIL_E, 0.2, 6.0]})
+    run = run_sweep(sw, tmp_path / "o", case_fn=fake_case, workers=2, progress=False)
+    rows = {r["lens.E"]: r for r in read_table(tmp_path / "o" / "table.csv")}
+    assert rows[FAIL_E]["status"] == "failed"
+    assert rows[FAIL_E]["error_type"] == "SolverError" and "injected failure" in rows[FAIL_E]["error"]
+    assert (tmp_path / "o" / "cases" / sw.cases[1].id / "traceback.txt").exists()
+    assert rows[6.0]["status"] == "not_converged"
+    assert rows[0.1]["status"] == rows[0.2]["status"] == "ok"
+    assert run.failed == 1 and run.not_converged == 1
+    # Failed cases count as done unless asked to retry.
+    assert run_sweep(sw, tmp_path / "o", case_fn=fake_case, workers=0, progress=False).computed == 0
+    assert run_sweep(sw, tmp_path / "o", case_fn=fake_case, workers=0, progress=False, retry_failed=True).computed == 1
+
+
+def test_a_worker_that_dies_fails_its_case_only(tmp_path):
+    sw = Sweep.build({}, grid={"lens.E": [0.1, 0.2, CRASH_E, 0.3, 0.4, 0.5]})
+    run = run_sweep(sw, tmp_path / "o", case_fn=fake_case, workers=2, progress=False)
+    by_E = {r["lens.E"]: r for r in run.rows}
+    assert by_E[CRASH_E]["status"] == "failed" and by_E[CRASH_E]["error_type"] == "WorkerDied"
+    assert all(by_E[e]["status"] == "ok" for e in (0.1, 0.2, 0.3, 0.4, 0.5))
+
+
+KILL_SCRIPT = """
+import sys
+sys.path[:0] = [{tests!r}]
+from test_sweep import fake_case
+from eyelens.sweep import Sweep, run_sweep
+if __name__ == "__main__":
+    sw = Sweep.build({{}}, grid={{"lens.E": {{"linspace": [0.1, 2.0, 25]}}, "lens.thickness.tau": [70, 90, 110, 130]}})
+    run_sweep(sw, {out!r}, case_fn=fake_case, workers=2, progress=False)
+"""
+
+
+def _alive(pid: int) -> bool:
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().split(")")[-1].split()[0] != "Z"
+    except FileNotFoundError:
+        return False
+
+
+def _markers(d: Path) -> dict[str, int]:
+    counts: dict[str, int] = {}
+    for p in d.iterdir():
+        counts[p.name.split(".")[0]] = counts.get(p.name.split(".")[0], 0) + 1
+    return counts
+
+
+def test_killed_sweep_resumes_without_recomputing(tmp_path):
+    out, markers = tmp_path / "o", tmp_path / "markers"
+    markers.mkdir()
+    env = {**os.environ, "EYELENS_TEST_MARKERS": str(markers), "EYELENS_TEST_SLEEP": "0.03",
+           "PYTHONPATH": os.pathsep.join([str(ROOT / "python"), os.environ.get("PYTHONPATH", "")])}
+    script = KILL_SCRIPT.format(tests=str(ROOT / "tests"), out=str(out))
+    proc = subprocess.Popen([sys.executable, "-c", script], env=env, start_new_session=True)
+    try:
+        deadline = time.time() + 60
+        while len(list(out.glob("cases/*/row.json"))) < 50:
+            assert proc.poll() is None, "the sweep ended before it could be killed"
+            assert time.time() < deadline
+            time.sleep(0.01)
+        os.kill(proc.pid, signal.SIGKILL)  # the sweep process only: its workers must notice
+        proc.wait()
+        worker_pids = {int(p.name.split(".")[1]) for p in markers.iterdir()}
+        deadline = time.time() + 10
+        while any(_alive(p) for p in worker_pids):
+            assert time.time() < deadline, "workers outlived the killed sweep"
+            time.sleep(0.05)
+    finally:
+        try:
+            os.killpg(proc.pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+    done_at_kill = {p.parent.name for p in out.glob("cases/*/row.json")}
+    assert 50 <= len(done_at_kill) < 100
+    before = _markers(markers)
+    assert all(before[i] == 1 for i in done_at_kill)
+
+    os.environ["EYELENS_TEST_MARKERS"] = str(markers)
+    try:
+        sw = Sweep.build({}, grid={"lens.E": {"linspace": [0.1, 2.0, 25]}, "lens.thickness.tau": [70, 90, 110, 130]})
+        run = run_sweep(sw, out, case_fn=fake_case, workers=2, progress=False)
+    finally:
+        del os.environ["EYELENS_TEST_MARKERS"]
+    assert run.skipped == len(done_at_kill) and run.computed == 100 - len(done_at_kill)
+    after = _markers(markers)
+    for c in sw.cases:  # finished cases never ran again; the others ran exactly once more
+        assert after[c.id] == (1 if c.id in done_at_kill else before.get(c.id, 0) + 1)
+    rows = read_table(out / "table.csv")
+    assert [r["id"] for r in rows] == [c.id for c in sw.cases]
+    for r in rows:
+        assert r["status"] == "ok"
+        assert r == {k: v for k, v in read_table(out / "table.csv")[r["index"]].items()}
+        assert json.loads((out / "cases" / r["id"] / "row.json").read_text())["S_eff_max"] == r["S_eff_max"]
+    assert not list((out / "cases").glob(".stage-*"))  # nothing half-written left behind
+
+
+def test_second_sweep_on_the_same_folder_is_refused(tmp_path):
+    import fcntl
+
+    out = tmp_path / "o"
+    out.mkdir()
+    with open(out / ".lock", "w") as f:
+        fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        with pytest.raises(ParameterError, match="another sweep is running"):
+            run_sweep(_sweep(), out, case_fn=fake_case, workers=0, progress=False)
+
+
+@pytest.mark.parametrize("processes", [True, False])
+def test_dask_gives_the_same_table_as_local_processes(tmp_path, processes):
+    distributed = pytest.importorskip("distributed")
+    from eyelens.sweep import dask_lanes
+
+    sw = _sweep(n_E=6, taus=(80.0, 120.0))
+    run_sweep(sw, tmp_path / "local", case_fn=fake_case, workers=2, progress=False)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=processes,
+                                  dashboard_address=None) as cluster, distributed.Client(cluster) as client:
+        lanes = dask_lanes(client)
+        assert len(lanes) == 2
+        run_sweep(sw, tmp_path / "dask", case_fn=fake_case, executor=lanes, progress=False)
+    assert _table_without_times(tmp_path / "dask" / "table.csv") == _table_without_times(tmp_path / "local" / "table.csv")
+
+
+def test_any_executor_plugs_in(tmp_path):
+    from concurrent.futures import ThreadPoolExecutor
+
+    sw = _sweep(n_E=4)
+    run_sweep(sw, tmp_path / "a", case_fn=fake_case, workers=0, progress=False)
+    with ThreadPoolExecutor(2) as ex:
+        run_sweep(sw, tmp_path / "b", case_fn=fake_case, executor=ex, progress=False)
+    assert _table_without_times(tmp_path / "a" / "table.csv") == _table_without_times(tmp_path / "b" / "table.csv")
+
+
+def test_plot_and_cli_on_an_existing_output(tmp_path, capsys):
+    from eyelens.cli import main
+
+    sw = Sweep.build({}, grid={"lens.E": {"logspace": [0.1, 10, 5]}, "eye.shape": ["average", "flat_cornea"]})
+    run_sweep(sw, tmp_path / "o", case_fn=fake_case, workers=0, progress=False)
+    (tmp_path / "o" / "table.csv").unlink()  # load_output rebuilds it from the case folders
+    meta, rows = load_output(tmp_path / "o")
+    assert len(rows) == 10 and (tmp_path / "o" / "table.csv").exists()
+    assert main(["sweep", str(tmp_path / "o"), "--plot"]) == 0
+    for p in ("lens.E", "eye.shape"):
+        png = tmp_path / "o" / f"sweep_{p}.png"
+        assert png.stat().st_size > 10_000  # a drawn figure, not an empty canvas
+    assert main(["sweep", str(tmp_path / "o")]) == 2  # a folder without --plot is bad input
+
+
+def test_cli_reports_a_bad_sweep_file(tmp_path, capsys):
+    from eyelens.cli import main
+
+    p = _write(tmp_path, '[grid]\n"lens.EE" = [0.1]\n')
+    assert main(["sweep", str(p), "--out", str(tmp_path / "o")]) == 2
+    assert "grid.lens.EE" in capsys.readouterr().err
+
+
+def test_shipped_sweep_files_are_valid():
+    n = {p.name: len(load_sweep(p).cases) for p in sorted((ROOT / "scenes" / "sweeps").glob("*.toml"))}
+    assert n["E_lens.toml"] == 8 and n["shapes.toml"] == 12
+    assert n["lens_design.toml"] == 3 * 5 * 4
