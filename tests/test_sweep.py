@@ -293,14 +293,13 @@ def test_second_sweep_on_the_same_folder_is_refused(tmp_path):
 
 @pytest.mark.parametrize("processes", [True, False])
 def test_dask_gives_the_same_table_as_local_processes(tmp_path, processes):
-    distributed = pytest.importorskip("distributed")
-    from eyelens.sweep import dask_lanes
+    pytest.importorskip("distributed")
+    from eyelens.sweep import executor_for
 
     sw = _sweep(n_E=6, taus=(80.0, 120.0))
     run_sweep(sw, tmp_path / "local", case_fn=fake_case, workers=2, progress=False)
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=processes,
-                                  dashboard_address=None) as cluster, distributed.Client(cluster) as client:
-        lanes = dask_lanes(client)
+    # What `--dask local` / `--dask local-threads` start: LocalCluster(n_workers=2, processes=...).
+    with executor_for("local" if processes else "local-threads", 2) as lanes:
         assert len(lanes) == 2
         run_sweep(sw, tmp_path / "dask", case_fn=fake_case, executor=lanes, progress=False)
     assert _table_without_times(tmp_path / "dask" / "table.csv") == _table_without_times(tmp_path / "local" / "table.csv")

@@ -225,7 +225,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _parallel_args(p):
     p.add_argument("--workers", type=int, help="local worker processes, 0 = this process (default: the cores)")
-    p.add_argument("--dask", metavar="ADDRESS|local", help="run on a Dask scheduler, or on a new LocalCluster")
+    p.add_argument("--dask", metavar="ADDRESS|local", help="run on a Dask scheduler, or on a new LocalCluster "
+                   "(local: processes, local-threads: threads)")
 
 
 def main(argv=None) -> int:

@@ -280,15 +280,16 @@ lens and eye, no eyelid and no blinking, and assumes that the lens conforms full
 A lower score says nothing about centration, movement on blinking, comfort, vision, oxygen
 transmissibility or a lens that is too loose: the model has no criterion for any of these,
 and some suction is needed to hold a real lens in place. Differences smaller than the
-accuracy of the run (see docs/outputs.md) are not meaningful; nor are differences between
-lenses much smaller than the model's distance from the eye it stands for.
+accuracy of the run (see docs/outputs.md) are not meaningful, and the model's distance from a
+real eye is larger than that accuracy: read the ranking as a comparison of designs under the
+model's assumptions, not as a prediction for a patient.
 """
 
 
 def _design(scene_dict: dict) -> dict:
     s = Scene(scene_dict)
     ls, prof = s.lens_shape(), s["lens.thickness.profile"]
-    tau = f"{s['lens.thickness.tau']:g} µm" if prof == "constant" else prof
+    tau = {"constant": f"{s['lens.thickness.tau']:g} µm", "paper": "paper profile (35-269 µm)"}.get(prof, prof)
     return {"K": ls.K, "z_lens": ls.z_lens, "R_lens": ls.R_lens, "thickness": tau,
             "E": s["lens.E"], "nu": s["lens.nu"]}
 
@@ -324,7 +325,7 @@ def write_report(out: Path, eye_name: str, scene: Scene, cat: Catalogue, sweep: 
          f"eyelens {__version__}.", "",
          "## Ranking (lower score is better)", "",
          "| rank | lens | score | " + " | ".join(f"{k} [{CRITERIA[k].unit}]" for k in CRITERIA)
-         + " | peak \|p\| at R [cm] |", "|---" * (4 + len(CRITERIA)) + "|"]
+         + r" | peak \|p\| at R [cm] |", "|---" * (4 + len(CRITERIA)) + "|"]
     for i, r in enumerate(ranked, 1):
         L.append(f"| {i} | `{r.name}` | {r.score:.3f} | "
                  + " | ".join(_fmt(k, r.values.get(k)) + (" (best)" if k in used and r.normalised[k] == 1.0 else "")
@@ -336,7 +337,7 @@ def write_report(out: Path, eye_name: str, scene: Scene, cat: Catalogue, sweep: 
           "| criterion | meaning | unit | weight | in the score | catalogue best |", "|---|---|---|---|---|---|"]
     for k, c in CRITERIA.items():
         best = min((r.values[k] for r in ranked if k in r.values), default=None)
-        L.append(f"| `{k}` | {c.meaning} | {c.unit} | {weights.get(k, 0):g} | {'yes' if k in used else 'no'} | "
+        L.append(f"| `{k}` | {c.meaning.replace('|', chr(92) + '|')} | {c.unit} | {weights.get(k, 0):g} | {'yes' if k in used else 'no'} | "
                  f"{_fmt(k, best)} |")
     L += ["", "Each criterion is a magnitude v ≥ 0 (no outward or inward displacement counts as 0). "
           "With best = its smallest value among the ranked lenses and a floor f below which the model "

@@ -555,7 +555,9 @@ def dask_lanes(client) -> list[Lane]:
     workers = sorted(client.scheduler_info()["workers"])
     if not workers:
         raise ParameterError("--dask: the cluster has no workers")
-    return [Lane(client.get_executor(workers=[w], allow_other_workers=False, pure=False), depth=2)
+    # A loose restriction: the task runs on its lane's worker while that worker is there, and
+    # elsewhere if it leaves the cluster (a strict one would wait for it forever).
+    return [Lane(client.get_executor(workers=[w], allow_other_workers=True, pure=False), depth=2)
             for w in workers]
 
 
@@ -821,9 +823,11 @@ def load_output(out) -> tuple[dict, list[dict]]:
 
 @contextmanager
 def executor_for(dask: str | None, workers: int | None):
-    """What :func:`run_sweep` takes as ``executor``: None (local processes) or, with ``dask``
-    (a scheduler address, or ``"local"`` to start a ``distributed.LocalCluster`` of ``workers``
-    single-threaded processes), one lane per Dask worker."""
+    """What :func:`run_sweep` takes as ``executor``: None (local processes) or, with ``dask``,
+    one lane per Dask worker. ``dask`` is a scheduler address, ``"local"`` (start a
+    ``distributed.LocalCluster`` of ``workers`` single-threaded processes) or ``"local-threads"``
+    (a LocalCluster of threads in this process: no speed-up, the solves take turns; for
+    machines where processes cannot be started)."""
     if not dask:
         yield None
         return
@@ -832,9 +836,10 @@ def executor_for(dask: str | None, workers: int | None):
     except ImportError:
         raise ParameterError("--dask: the distributed package is not installed (pip install 'dask[distributed]')") from None
     cluster = None
-    if dask == "local":
+    if dask in ("local", "local-threads"):
         n = workers or os.cpu_count() or 1
-        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None)
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=dask == "local",
+                               dashboard_address=None)
         client = Client(cluster)
     else:
         client = Client(dask)

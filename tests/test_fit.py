@@ -1,0 +1,169 @@
+"""Lens fitting: catalogue parsing, weights, the ranking formula, the report.
+
+The ranking is checked against hand-computed scores; the report end to end with a cheap case
+function and, for real, with the shipped catalogue on the rigid eye (the lens solver only).
+"""
+from __future__ import annotations
+
+import math
+import textwrap
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from eyelens import _core
+from eyelens.errors import ParameterError
+from eyelens.fit import (CRITERIA, catalogue_from_dict, eye_scene, fit, fit_sweep, load_catalogue,
+                         parse_weights, rank)
+from eyelens.result import Result
+from eyelens.scene import Scene
+
+ROOT = Path(__file__).resolve().parents[1]
+CATALOGUE = ROOT / "scenes" / "catalogues" / "paper_and_custom.toml"
+needs_lens_solver = pytest.mark.skipif(not hasattr(_core, "solve_lens"), reason="the lens solver is not built yet")
+
+
+def fake_fit_case(scene: Scene) -> Result:
+    """Criteria that grow with E_lens * tau, so the ranking order is known: softer and thinner first."""
+    k = scene["lens.E"] * scene["lens.thickness.tau"] / 100
+    s = np.linspace(0, scene["lens.R_lens"], 50)
+    r = np.linspace(0, 1.2, 60)
+    summary = {"converged": True, "iterations": 4, "S_eff_max": 2e-5 * k, "p_min": -4e-5 * k,
+               "p_max": 3e-5 * k, "p_edge": 2.5e-5 * k, "un_max_outward_limbus": 1e-5 * k,
+               "un_max_inward_center": 2e-5 * k}
+    return Result(scene=scene.to_dict(), summary=summary,
+                  lens={"s": s, "R": 1.01 * s, "p": -4e-5 * k * np.sin(4 * s)},
+                  surface={"r": r, "u_n": -2e-5 * k * np.cos(5 * r)})
+
+
+# -- catalogue and weights -------------------------------------------------------------------
+def test_shipped_catalogue_has_the_paper_lenses_and_custom_designs():
+    cat = load_catalogue(CATALOGUE)
+    names = [c.name for c in cat.lenses]
+    assert names[:3] == ["paper_flat", "paper_average", "paper_steep"]
+    assert len(names) - 3 >= 5
+    sw = fit_sweep(eye_scene("average"), cat)
+    for case in sw.cases[3:]:  # the ranges the custom designs are asked to span
+        s = Scene(case.scene)
+        assert 0.80 <= s.lens_shape().K <= 0.95 and 0.65 <= s["lens.R_lens"] <= 0.75
+        assert 0.2 <= s["lens.E"] <= 1.5
+        assert s["lens.thickness.profile"] == "paper" or 70 <= s["lens.thickness.tau"] <= 150
+
+
+def test_fit_scene_replaces_the_eye_scenes_lens():
+    eye = Scene({"eye": {"shape": "flat_cornea", "E": 0.5}, "lens": {"E": 3.0, "R_lens": 0.72}})
+    cat = catalogue_from_dict({"lenses": {"a": {"shape": "steep"}}})
+    s = Scene(fit_sweep(eye, cat).cases[0].scene)
+    assert s["eye.shape"] == "flat_cornea" and s["eye.E"] == 0.5
+    assert s["lens.shape"] == "steep" and s["lens.E"] == Scene()["lens.E"] and s["lens.R_lens"] == 0.7
+
+
+@pytest.mark.parametrize("data, names", [
+    ({"lenses": {"a": {"EE": 0.1}}}, ["lenses.a.EE", "not a lens key"]),
+    ({"lenses": {"a": {"eye": {"E": 0.1}}}}, ["lenses.a.eye.E"]),
+    ({"lenses": {"a": {"E": -1.0}}}, ["lenses.a", "lens.E = -1.0"]),
+    ({"lenses": {}}, ["no lenses"]),
+    ({"lense": {"a": {}}}, ["unknown entry 'lense'"]),
+    ({"lenses": {"a": {"E": 0.2}}, "weights": {"S_eff": 1}}, ["unknown criterion 'S_eff'"]),
+    ({"lenses": {"a": {"E": 0.2}, "b": {"E": 0.2}}}, ["'a' and 'b' are the same lens"]),
+])
+def test_bad_catalogues_name_the_entry(data, names):
+    with pytest.raises(ParameterError) as e:
+        fit_sweep(eye_scene("average"), catalogue_from_dict(data))
+    for n in names:
+        assert n in str(e.value)
+
+
+def test_weights():
+    assert parse_weights("S_eff_max=2, p_edge=0") == {"S_eff_max": 2.0, "p_edge": 0.0}
+    for bad, msg in (("S=1", "unknown criterion 'S'"), ("p_edge=-1", ">= 0"), ("p_edge", "NAME=WEIGHT"),
+                     ("p_edge=x", "must be a number")):
+        with pytest.raises(ParameterError, match=msg):
+            parse_weights(bad)
+    with pytest.raises(ParameterError, match="eye preset"):
+        eye_scene("no_such_eye")
+
+
+# -- ranking ---------------------------------------------------------------------------------
+def _row(name, status="ok", **v):
+    return {"lens": name, "status": status, **v}
+
+
+def test_score_is_the_weighted_mean_of_values_over_the_best():
+    rows = [_row("a", S_eff_max=1e-4, p_abs_max=4e-5, p_edge=-1e-5),
+            _row("b", S_eff_max=2e-4, p_abs_max=2e-5, p_edge=3e-5),
+            _row("c", S_eff_max=3e-4, p_abs_max=8e-5, p_edge=2e-5),
+            _row("d", status="failed")]
+    w = {"S_eff_max": 3.0, "p_abs_max": 1.0, "p_edge": 0.0}
+    ranked, used, notes = rank(rows, w)
+    assert used == {"S_eff_max": 3.0, "p_abs_max": 1.0} and not notes  # weight 0 drops p_edge
+    # a: (3*1 + 1*2)/4 = 1.25; b: (3*2 + 1*1)/4 = 1.75; c: (3*3 + 1*4)/4 = 3.25; d is not ranked.
+    assert [r.name for r in ranked] == ["a", "b", "c"]
+    for r, expect in zip(ranked, (1.25, 1.75, 3.25)):
+        assert r.score == pytest.approx(expect, rel=1e-14)  # exact ratios up to rounding
+    assert ranked[0].values["p_edge"] == 1e-5  # a magnitude
+
+
+def test_best_in_everything_scores_one_and_floors_cap_tiny_values():
+    rows = [_row("zero", un_max_outward_limbus=-3e-6, un_max_inward_center=1e-12),
+            _row("small", un_max_outward_limbus=2e-7, un_max_inward_center=4e-7)]
+    ranked, _, _ = rank(rows, {"un_max_outward_limbus": 1.0, "un_max_inward_center": 1.0})
+    floor = CRITERIA["un_max_inward_center"].floor
+    assert ranked[0].name == "zero" and ranked[0].score == 1.0
+    # No outward displacement counts as 0 and values below the floor as the floor.
+    assert ranked[1].score == pytest.approx((2e-7 / floor + 4e-7 / floor) / 2, rel=1e-14)
+
+
+def test_criteria_missing_on_the_rigid_eye_are_dropped_and_said_so():
+    rows = [_row("a", p_abs_max=4e-5, p_edge=1e-5), _row("b", p_abs_max=2e-5, p_edge=2e-5)]
+    ranked, used, notes = rank(rows, {k: 1.0 for k in CRITERIA})
+    assert set(used) == {"p_abs_max", "p_edge"}
+    assert len(notes) == 3 and all("rigid eye" in n for n in notes)
+    assert [r.score for r in ranked] == [pytest.approx(1.5, rel=1e-14)] * 2  # (2 + 1)/2 and (1 + 2)/2
+    with pytest.raises(ParameterError, match="no criterion"):
+        rank(rows, {"S_eff_max": 1.0})
+
+
+# -- the report ------------------------------------------------------------------------------
+def test_fit_writes_a_ranked_report(tmp_path):
+    rep = fit("average", CATALOGUE, tmp_path / "fit", case_fn=fake_fit_case, workers=0, progress=False,
+              weights="p_edge=2")
+    cat = load_catalogue(CATALOGUE)
+    assert len(rep.ranked) == len(cat.lenses) and not rep.unranked
+    scenes = {c.params["lens"]: Scene(c.scene) for c in fit_sweep(eye_scene("average"), cat).cases}
+    k = {n: s["lens.E"] * s["lens.thickness.tau"] for n, s in scenes.items()}
+    assert [r.name for r in rep.ranked] == sorted(k, key=lambda n: (k[n], n))  # every criterion grows with k
+    best = rep.ranked[0]
+    assert best.score == 1.0 and rep.weights["p_edge"] == 2.0
+    text = rep.report.read_text()
+    for c in cat.lenses:
+        assert f"`{c.name}`" in text
+    for must in ("## Ranking", "## Criteria and weights", "max(v, f) / max(best, f)", "axisymmetric",
+                 "tear film", "eyelid", "conforms fully", "fit_criteria.png", "fit_profiles.png"):
+        assert must in text
+    for png in ("fit_criteria.png", "fit_profiles.png"):
+        assert (tmp_path / "fit" / png).stat().st_size > 10_000
+    lines = (tmp_path / "fit" / "ranking.csv").read_text().splitlines()
+    assert len(lines) == 1 + len(cat.lenses) and lines[1].startswith(f"1,{best.name},")
+    # The peak |p| and where it acts come from the lens profile.
+    s = np.linspace(0, 0.7, 50)
+    assert best.row["R_p_abs_max"] == pytest.approx(1.01 * s[np.argmax(np.abs(np.sin(4 * s)))], rel=1e-14)
+
+
+@needs_lens_solver
+def test_fit_cli_on_the_rigid_eye_every_catalogue_lens_conforms(tmp_path):
+    from eyelens.cli import main
+
+    out = tmp_path / "fit"
+    code = main(["fit", "--eye", "average", "--lenses", str(CATALOGUE), "--out", str(out),
+                 "--set", "eye.model=rigid", "--workers", "2"])
+    assert code == 0
+    text = (out / "report.md").read_text()
+    assert "## Not ranked" not in text  # every lens conformed
+    assert "rigid eye has no FE solution" in text
+    rows = (out / "ranking.csv").read_text().splitlines()[1:]
+    assert len(rows) == len(load_catalogue(CATALOGUE).lenses)
+    for line in rows:
+        p_abs = float(line.split(",")[3 + list(CRITERIA).index("p_abs_max")])
+        assert math.isfinite(p_abs) and 1e-6 < p_abs < 1e-3  # the paper's range for soft lenses: 1e-5..1e-4 MPa
