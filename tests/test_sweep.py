@@ -277,7 +277,7 @@ def test_killed_sweep_resumes_without_recomputing(tmp_path):
         assert r["status"] == "ok"
         assert r == {k: v for k, v in read_table(out / "table.csv")[r["index"]].items()}
         assert json.loads((out / "cases" / r["id"] / "row.json").read_text())["S_eff_max"] == r["S_eff_max"]
-    assert not list((out / "cases").glob(".stage-*"))  # nothing half-written left behind
+    assert not [p for p in (out / "cases").iterdir() if p.name.startswith(".")]  # no staging left
 
 
 def test_second_sweep_on_the_same_folder_is_refused(tmp_path):

@@ -133,7 +133,7 @@ def cmd_sweep(a):
         if not a.plot:
             raise ParameterError(f"{a.sweep!r} is a folder: give --plot to draw an existing sweep output")
         meta, rows = sw.load_output(target)
-        print("wrote " + ", ".join(str(p) for p in plot_sweep(meta, rows, target)))
+        _print_plots(plot_sweep(meta, rows, target))
         return 0
     spec = sw.load_sweep(target, overrides=parse_set(a.set))
     out = Path(a.out or Path("out/sweeps") / target.stem)
@@ -144,8 +144,12 @@ def cmd_sweep(a):
           f"{run.not_converged} not converged; table {out / 'table.csv'}")
     if a.plot:
         meta, rows = sw.load_output(out)
-        print("wrote " + ", ".join(str(p) for p in plot_sweep(meta, rows, out)))
+        _print_plots(plot_sweep(meta, rows, out))
     return EXIT_SOLVER if run.failed else EXIT_NOT_CONVERGED if run.not_converged else 0
+
+
+def _print_plots(paths):
+    print("wrote " + ", ".join(str(p) for p in paths) if paths else "no figures: no case has numbers to draw")
 
 
 def cmd_fit(a):

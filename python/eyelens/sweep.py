@@ -39,7 +39,6 @@ import multiprocessing
 import os
 import shutil
 import sys
-import tempfile
 import threading
 import time
 import tomllib
@@ -338,30 +337,30 @@ def execute_case(case_fn: Callable, case: dict, out: str) -> dict:
 
 
 def commit_case(out: Path, cid: str, row: dict, result=None, tb: str | None = None):
-    """Write ``cases/<id>/`` (result, row.json, traceback) in a staging folder, then rename it."""
+    """Write ``cases/<id>/`` (result, row.json, traceback) under a staging name, then rename it."""
     cases = out / "cases"
     cases.mkdir(parents=True, exist_ok=True)
-    stage = Path(tempfile.mkdtemp(prefix=".stage-", dir=cases))
+    stage = cases / f".stage-{cid}-{os.getpid()}-{threading.get_ident()}"
     try:
-        folder = stage / cid
         if result is not None:
-            result.save(folder)
+            result.save(stage)
         else:
-            folder.mkdir()
+            stage.mkdir()
         if tb:
-            (folder / "traceback.txt").write_text(tb)
-        _write_atomic(folder / "row.json", json.dumps(row, indent=1, default=_json_default) + "\n")
+            (stage / "traceback.txt").write_text(tb)
+        _write_atomic(stage / "row.json", json.dumps(row, indent=1, default=_json_default) + "\n")
         target = cases / cid
         if target.exists():  # a retried case replaces its old folder
             old = cases / f".old-{cid}-{os.getpid()}"
             os.replace(target, old)
-            os.replace(folder, target)
+            os.replace(stage, target)
             shutil.rmtree(old, ignore_errors=True)
         else:
-            os.replace(folder, target)
+            os.replace(stage, target)
         _fsync_dir(cases)
-    finally:
+    except BaseException:
         shutil.rmtree(stage, ignore_errors=True)
+        raise
 
 
 def _json_default(o):
@@ -408,10 +407,9 @@ class SweepFolder:
             f.close()
             raise ParameterError(f"--out {str(self.out)!r}: another sweep is running in this folder") from None
         self._lock_file = f
-        for stale in self.cases_dir.glob(".stage-*"):  # left by a killed run: never committed
-            shutil.rmtree(stale, ignore_errors=True)
-        for stale in self.cases_dir.glob(".old-*"):
-            shutil.rmtree(stale, ignore_errors=True)
+        for pattern in (".stage-*", "..stage-*", ".old-*"):  # left by a killed run: never committed
+            for stale in self.cases_dir.glob(pattern):
+                shutil.rmtree(stale, ignore_errors=True)
 
     def unlock(self):
         if self._lock_file:
