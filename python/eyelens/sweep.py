@@ -50,7 +50,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Iterable, Sequence
 
-from .errors import ParameterError
+from .errors import EyelensError, ParameterError
 from .scene import KEYS_BY_NAME, Scene, _flatten, _unflatten
 
 RANGE_KINDS = ("linspace", "logspace")
@@ -729,6 +729,17 @@ def _shutdown(lanes: list[Lane], abort: bool):
                     p.terminate()
 
 
+# A worker that dies is replaced. The case it was running is retried once (the death may have
+# had another cause) and then recorded as failed. Workers that keep dying with no case finished
+# anywhere in between cannot start at all: stop rather than blame every case.
+MAX_ATTEMPTS = 2
+MAX_DEATHS_WITHOUT_PROGRESS = 3
+
+
+class WorkersDying(EyelensError):
+    """Worker processes die before finishing any case (e.g. they cannot import __main__)."""
+
+
 def _drive(lanes, pending, case_fn, folder, rows, params, bar, table_every_s) -> int:
     """Feed the lanes, commit rows as futures finish, steal work for idle lanes."""
     for lane, q in zip(lanes, plan(pending, len(lanes))):
@@ -736,6 +747,8 @@ def _drive(lanes, pending, case_fn, folder, rows, params, bar, table_every_s) ->
     futures: dict[Future, tuple[Lane, Case]] = {}
     out = str(folder.out)
     computed, last_table = 0, time.perf_counter()
+    attempts: dict[str, int] = {}
+    deaths = 0  # consecutive worker deaths with no case finished in between
 
     def submit(lane: Lane, case: Case):
         f = lane.executor.submit(execute_case, case_fn, _task(case), out)
@@ -761,8 +774,23 @@ def _drive(lanes, pending, case_fn, folder, rows, params, bar, table_every_s) ->
             lane, case = entry
             err = f.exception()
             if isinstance(err, BrokenExecutor) and lane.factory is not None:
-                case, row = _lane_broke(lane, futures, folder)
+                deaths += 1
+                if deaths >= MAX_DEATHS_WITHOUT_PROGRESS:
+                    raise WorkersDying(
+                        f"worker processes died {deaths} times in a row without finishing a case; they may "
+                        "not start at all (spawned workers re-import the main script: it must be a file, "
+                        "not stdin) - run with --workers 0 to see the error")
+                culprit = _lane_broke(lane, futures)
+                attempts[culprit.id] = attempts.get(culprit.id, 0) + 1
+                if attempts[culprit.id] < MAX_ATTEMPTS:
+                    lane.queue.appendleft(culprit)
+                    continue
+                case = culprit
+                row = _infrastructure_failure(case, RuntimeError(
+                    f"the worker process died while running this case, {MAX_ATTEMPTS} times (a crash in "
+                    "native code, or killed, e.g. out of memory)"), folder, kind="WorkerDied")
             else:
+                deaths = 0
                 lane.in_flight.remove(case)
                 row = f.result() if err is None else _infrastructure_failure(case, err, folder)
             rows[case.id] = row
@@ -783,9 +811,9 @@ def _steal(lanes: list[Lane]) -> Case | None:
     return victim.queue.pop() if victim.queue else None
 
 
-def _lane_broke(lane: Lane, futures: dict, folder: SweepFolder) -> tuple[Case, dict]:
-    """The lane's worker process died. Its oldest in-flight case was running: record it as
-    failed, requeue the others and start a new worker."""
+def _lane_broke(lane: Lane, futures: dict) -> Case:
+    """The lane's worker process died: forget its futures, requeue all but its oldest in-flight
+    case (the one that was running, returned), start a new worker."""
     culprit = lane.in_flight[0]
     for f, (ln, _) in list(futures.items()):
         if ln is lane:
@@ -794,9 +822,7 @@ def _lane_broke(lane: Lane, futures: dict, folder: SweepFolder) -> tuple[Case, d
     lane.in_flight.clear()
     lane.executor.shutdown(wait=False, cancel_futures=True)
     lane.executor = lane.factory()
-    err = RuntimeError("the worker process died while running this case (a crash in native code, "
-                       "or killed, e.g. out of memory)")
-    return culprit, _infrastructure_failure(culprit, err, folder, kind="WorkerDied")
+    return culprit
 
 
 def _infrastructure_failure(case: Case, err: BaseException, folder: SweepFolder, kind: str | None = None) -> dict:
