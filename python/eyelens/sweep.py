@@ -329,15 +329,16 @@ def execute_case(case_fn: Callable, case: dict, out: str) -> dict:
     except Exception as e:  # the case failed; record why and go on
         row.update(status="failed", error_type=type(e).__name__, error=str(e).splitlines()[0] if str(e) else "")
         tb = traceback.format_exc()
-    row["time_s"] = time.perf_counter() - t0
+    row["time_s"] = None
     if result is not None:
         row.update(flatten_summary(result.summary))
-    commit_case(Path(out), case["id"], row, result=result, tb=tb)
+    commit_case(Path(out), case["id"], row, result=result, tb=tb, t0=t0)
     return row
 
 
-def commit_case(out: Path, cid: str, row: dict, result=None, tb: str | None = None):
-    """Write ``cases/<id>/`` (result, row.json, traceback) under a staging name, then rename it."""
+def commit_case(out: Path, cid: str, row: dict, result=None, tb: str | None = None, t0: float | None = None):
+    """Write ``cases/<id>/`` (result, row.json, traceback) under a staging name, then rename it.
+    With ``t0`` (a perf_counter start), ``row["time_s"]`` is set to the time until the result is saved."""
     cases = out / "cases"
     cases.mkdir(parents=True, exist_ok=True)
     stage = cases / f".stage-{cid}-{os.getpid()}-{threading.get_ident()}"
@@ -348,6 +349,8 @@ def commit_case(out: Path, cid: str, row: dict, result=None, tb: str | None = No
             stage.mkdir()
         if tb:
             (stage / "traceback.txt").write_text(tb)
+        if t0 is not None:
+            row["time_s"] = time.perf_counter() - t0
         _write_atomic(stage / "row.json", json.dumps(row, indent=1, default=_json_default) + "\n")
         target = cases / cid
         if target.exists():  # a retried case replaces its old folder
