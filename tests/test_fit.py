@@ -12,7 +12,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from eyelens import _core
 from eyelens.errors import ParameterError
 from eyelens.fit import (CRITERIA, catalogue_from_dict, eye_scene, fit, fit_sweep, load_catalogue,
                          parse_weights, rank)
@@ -21,7 +20,6 @@ from eyelens.scene import Scene
 
 ROOT = Path(__file__).resolve().parents[1]
 CATALOGUE = ROOT / "scenes" / "catalogues" / "paper_and_custom.toml"
-needs_lens_solver = pytest.mark.skipif(not hasattr(_core, "solve_lens"), reason="the lens solver is not built yet")
 
 
 def fake_fit_case(scene: Scene) -> Result:
@@ -151,19 +149,35 @@ def test_fit_writes_a_ranked_report(tmp_path):
     assert best.row["R_p_abs_max"] == pytest.approx(1.01 * s[np.argmax(np.abs(np.sin(4 * s)))], rel=1e-14)
 
 
-@needs_lens_solver
-def test_fit_cli_on_the_rigid_eye_every_catalogue_lens_conforms(tmp_path):
+def _ranking(out: Path) -> dict[str, dict]:
+    lines = (out / "ranking.csv").read_text().splitlines()
+    head = lines[0].split(",")
+    return {r[1]: {k: float(v) if v else None for k, v in zip(head, r) if k not in ("lens",)}
+            for r in (line.split(",") for line in lines[1:])}
+
+
+@pytest.mark.parametrize("model", ["rigid", "elastic"])
+def test_fit_cli_every_catalogue_lens_conforms(tmp_path, model):
     from eyelens.cli import main
 
     out = tmp_path / "fit"
     code = main(["fit", "--eye", "average", "--lenses", str(CATALOGUE), "--out", str(out),
-                 "--set", "eye.model=rigid", "--workers", "2"])
+                 "--set", f"eye.model={model}", "--workers", "2"])
     assert code == 0
     text = (out / "report.md").read_text()
-    assert "## Not ranked" not in text  # every lens conformed
-    assert "rigid eye has no FE solution" in text
-    rows = (out / "ranking.csv").read_text().splitlines()[1:]
+    assert "## Not ranked" not in text  # every lens conformed and converged
+    assert ("rigid eye has no FE solution" in text) == (model == "rigid")
+    rows = _ranking(out)
     assert len(rows) == len(load_catalogue(CATALOGUE).lenses)
-    for line in rows:
-        p_abs = float(line.split(",")[3 + list(CRITERIA).index("p_abs_max")])
-        assert math.isfinite(p_abs) and 1e-6 < p_abs < 1e-3  # the paper's range for soft lenses: 1e-5..1e-4 MPa
+    for r in rows.values():
+        # Discussion: suction pressures of soft lenses lie in [0.04, 4]e-3 MPa at most, and the
+        # paper's lenses at E = 1/2 reach about 4e-5 MPa; a factor 2 either way is still that order.
+        assert 2e-5 < r["p_abs_max"] < 4e-3
+    if model == "elastic":
+        for r in rows.values():  # Conclusions: max effective stress from 0.02e-3 to 2e-3 MPa
+            assert 1e-5 < r["S_eff_max"] < 2e-3
+        # "A steeper contact lens resulted in a reduction of the ocular displacement at the
+        # center of the eye": flat > average > steep.
+        c = [rows[f"paper_{s}"]["un_max_inward_center"] for s in ("flat", "average", "steep")]
+        assert c[0] > c[1] > c[2]
+        assert rows["paper_average"]["un_max_inward_center"] < 0.6e-4  # "less than 0.6 um" [cm]

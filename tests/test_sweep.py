@@ -342,3 +342,39 @@ def test_shipped_sweep_files_are_valid():
     n = {p.name: len(load_sweep(p).cases) for p in sorted((ROOT / "scenes" / "sweeps").glob("*.toml"))}
     assert n["E_lens.toml"] == 8 and n["shapes.toml"] == 12
     assert n["lens_design.toml"] == 3 * 5 * 4
+
+
+# -- end to end, with the real solver ------------------------------------------------------------
+def test_cli_rigid_sweep_end_to_end(tmp_path):
+    """On the rigid eye E_lens is a pure factor of the suction pressure (the lens equations are
+    linear in it once the geometry is fixed): p0 / E_lens and Sigma are the same for every E."""
+    from eyelens.cli import main
+
+    out = tmp_path / "o"
+    assert main(["sweep", str(ROOT / "scenes" / "sweeps" / "rigid_E_lens.toml"), "--out", str(out),
+                 "--workers", "2", "--plot"]) == 0
+    rows = read_table(out / "table.csv")
+    assert len(rows) == 36 and all(r["status"] == "ok" for r in rows)
+    for shape in ("flat", "average", "steep"):
+        rs = [r for r in rows if r["lens.shape"] == shape]
+        k = [r["p0"] / r["lens.E"] for r in rs]
+        assert max(k) - min(k) <= 1e-12 * abs(k[0])  # rounding of a product
+        assert len({r["Sigma"] for r in rs}) == 1
+    assert (out / "sweep_lens.E.png").exists() and (out / "sweep_lens.shape.png").exists()
+
+
+def test_cli_elastic_E_sweep_reproduces_the_papers_doubling_factor(tmp_path):
+    """Paper, "Influence of material parameters": doubling E raises the maximum ocular normal
+    displacement by a factor from 1.78 (E 25 -> 50) to 1.98 (smaller E); NOTES.md measures
+    1.994 ... 1.952 for E = 1/2 ... 8. Linear response would give 2; the lens stiffening lowers it."""
+    from eyelens.cli import main
+
+    out = tmp_path / "o"
+    assert main(["sweep", str(ROOT / "scenes" / "sweeps" / "E_lens.toml"), "--out", str(out), "--workers", "2",
+                 "--set", "output.strip=false", "--set", "output.vtu=false"]) == 0
+    rows = {r["lens.E"]: r for r in read_table(out / "table.csv")}
+    assert len(rows) == 8 and all(r["status"] == "ok" for r in rows.values())
+    for E in (0.1, 0.2, 0.4, 0.8):
+        assert 1.9 < rows[2 * E]["un_abs_max"] / rows[E]["un_abs_max"] < 2.0
+    assert 1.6 < rows[10.0]["un_abs_max"] / rows[5.0]["un_abs_max"] < 2.0
+    assert [r["stages_s.factorization"] > 0 for r in rows.values()].count(True) <= 2  # once per worker

@@ -63,6 +63,9 @@ CRITERIA = {c.key: c for c in (
     Criterion("p_edge", "|p| at the lens edge", "MPa", 1.0, 1e-9, False),
 )}
 DEFAULT_WEIGHTS = {k: 1.0 for k in CRITERIA}
+# The criteria need neither the surface-strip stresses (most of a baseline solve's time) nor the
+# VTU; the eye scene can still ask for them.
+FIT_OUTPUTS = {"output.strip": False, "output.vtu": False}
 LENS_EXTRA = ("label",)
 
 
@@ -149,9 +152,10 @@ def eye_scene(eye: str, overrides: dict | None = None) -> Scene:
 
 
 def fit_sweep(eye: Scene, catalogue: Catalogue) -> Sweep:
-    """One case per lens: the eye scene without its lens keys, plus the candidate's."""
+    """One case per lens: the eye scene without its lens keys, plus the candidate's (and
+    :data:`FIT_OUTPUTS` unless the eye scene sets those keys)."""
     given = _flatten(eye.to_dict(resolved=False))
-    common = {k: v for k, v in given.items() if not k.startswith("lens.")}
+    common = {**FIT_OUTPUTS, **{k: v for k, v in given.items() if not k.startswith("lens.")}}
     cases, seen = [], {}
     for i, c in enumerate(catalogue.lenses):
         try:
