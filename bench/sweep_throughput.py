@@ -8,7 +8,8 @@ Two sweeps at the paper's resolution (accuracy "balanced"):
 
 each run in-process (0 workers), on 1 and 2 local worker processes and on a Dask LocalCluster
 of 2 processes, into a fresh folder (nothing skipped). Wall time includes starting the workers.
-Outputs per case: the full result folder (fields, VTU) or, with ``lean``, no fields/VTU.
+Outputs per case (see OUTPUTS): the scene defaults (surface-strip stresses, fields, VTU), no
+strip, or lean (no strip, fields or VTU).
 
     PYTHONPATH=python python bench/sweep_throughput.py [--n-E 40] [--out bench/sweep_throughput.md]
 """
@@ -27,9 +28,15 @@ from eyelens.sweep import Sweep, executor_for, run_sweep
 STAGES = ("mesh", "assembly", "factorization", "lens", "eye_solve", "spline", "stresses", "strip")
 
 
-def sweeps(n_E: int, lean: bool):
-    out = {"output": {"fields": False, "vtu": False}} if lean else {}
-    base = Scene({"accuracy": "balanced", **out})
+OUTPUTS = {  # what each case writes besides summary.json and the profiles
+    "full": {},                                                      # scene defaults: strip, fields, VTU
+    "no-strip": {"output": {"strip": False}},                        # fields and VTU, no strip stresses
+    "lean": {"output": {"strip": False, "fields": False, "vtu": False}},
+}
+
+
+def sweeps(n_E: int, outputs: str):
+    base = Scene({"accuracy": "balanced", **OUTPUTS[outputs]})
     E = Sweep.build(base, grid={"lens.E": {"logspace": [0.1, 2.0, n_E]}})
     shapes = Sweep.build(base, grid={"eye.shape": ["flat_cornea", "average", "steep_cornea", "flat_sclera"],
                                      "lens.shape": ["flat", "average", "steep"]})
@@ -68,14 +75,14 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--n-E", type=int, default=40, help="cases of the E_lens sweep (default: %(default)s)")
     ap.add_argument("--configs", nargs="+", default=["local-0", "local-1", "local-2", "dask-2"])
-    ap.add_argument("--outputs", nargs="+", default=["full", "lean"], choices=["full", "lean"])
+    ap.add_argument("--outputs", nargs="+", default=list(OUTPUTS), choices=list(OUTPUTS))
     ap.add_argument("--out", help="also write the Markdown here")
     a = ap.parse_args(argv)
     lines = ["| sweep | outputs | executor | cases | failed | wall [s] | of which cluster start [s] | cases/s |",
              "|---|---|---|---|---|---|---|---|"]
     details = []
     for outputs in a.outputs:
-        for name, sw in sweeps(a.n_E, outputs == "lean").items():
+        for name, sw in sweeps(a.n_E, outputs).items():
             for config in a.configs:
                 wall, t_start, rows = run(sw, config)
                 failed = sum(r["status"] == "failed" for r in rows)

@@ -291,15 +291,23 @@ def test_second_sweep_on_the_same_folder_is_refused(tmp_path):
             run_sweep(_sweep(), out, case_fn=fake_case, workers=0, progress=False)
 
 
-@pytest.mark.parametrize("processes", [True, False])
-def test_dask_gives_the_same_table_as_local_processes(tmp_path, processes):
-    pytest.importorskip("distributed")
+@pytest.mark.parametrize("how", ["local", "local-threads", "address"])
+def test_dask_gives_the_same_table_as_local_processes(tmp_path, how):
+    distributed = pytest.importorskip("distributed")
+    from contextlib import ExitStack
+
     from eyelens.sweep import executor_for
 
     sw = _sweep(n_E=6, taus=(80.0, 120.0))
     run_sweep(sw, tmp_path / "local", case_fn=fake_case, workers=2, progress=False)
-    # What `--dask local` / `--dask local-threads` start: LocalCluster(n_workers=2, processes=...).
-    with executor_for("local" if processes else "local-threads", 2) as lanes:
+    with ExitStack() as stack:
+        # `--dask local` / `local-threads` start LocalCluster(n_workers=2, processes=True/False);
+        # `--dask ADDRESS` connects to a running scheduler.
+        if how == "address":
+            cluster = stack.enter_context(distributed.LocalCluster(
+                n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None))
+            how = cluster.scheduler_address
+        lanes = stack.enter_context(executor_for(how, 2))
         assert len(lanes) == 2
         run_sweep(sw, tmp_path / "dask", case_fn=fake_case, executor=lanes, progress=False)
     assert _table_without_times(tmp_path / "dask" / "table.csv") == _table_without_times(tmp_path / "local" / "table.csv")
