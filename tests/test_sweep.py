@@ -234,8 +234,11 @@ def _markers(d: Path) -> dict[str, int]:
 def test_killed_sweep_resumes_without_recomputing(tmp_path):
     out, markers = tmp_path / "o", tmp_path / "markers"
     markers.mkdir()
+    import eyelens
+
+    here = str(Path(eyelens.__file__).resolve().parents[1])  # the eyelens this test imports
     env = {**os.environ, "EYELENS_TEST_MARKERS": str(markers), "EYELENS_TEST_SLEEP": "0.03",
-           "PYTHONPATH": os.pathsep.join([str(ROOT / "python"), os.environ.get("PYTHONPATH", "")])}
+           "PYTHONPATH": os.pathsep.join([here, os.environ.get("PYTHONPATH", "")])}
     script = KILL_SCRIPT.format(tests=str(ROOT / "tests"), out=str(out))
     proc = subprocess.Popen([sys.executable, "-c", script], env=env, start_new_session=True)
     try:
