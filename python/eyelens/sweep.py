@@ -351,7 +351,9 @@ def commit_case(out: Path, cid: str, row: dict, result=None, tb: str | None = No
             (stage / "traceback.txt").write_text(tb)
         if t0 is not None:
             row["time_s"] = time.perf_counter() - t0
-        _write_atomic(stage / "row.json", json.dumps(row, indent=1, default=_json_default) + "\n")
+        # No fsync per case: the renames make a killed sweep safe, and an fsync costs as much as
+        # a tenth of a fast case. After a power loss a torn row.json reads as "not done".
+        (stage / "row.json").write_text(json.dumps(row, indent=1, default=_json_default) + "\n")
         target = cases / cid
         if target.exists():  # a retried case replaces its old folder
             old = cases / f".old-{cid}-{os.getpid()}"
@@ -360,7 +362,6 @@ def commit_case(out: Path, cid: str, row: dict, result=None, tb: str | None = No
             shutil.rmtree(old, ignore_errors=True)
         else:
             os.replace(stage, target)
-        _fsync_dir(cases)
     except BaseException:
         shutil.rmtree(stage, ignore_errors=True)
         raise
@@ -381,14 +382,6 @@ def _write_atomic(path: Path, text: str):
         f.flush()
         os.fsync(f.fileno())
     os.replace(tmp, path)
-
-
-def _fsync_dir(path: Path):
-    fd = os.open(path, os.O_RDONLY)
-    try:
-        os.fsync(fd)
-    finally:
-        os.close(fd)
 
 
 # -- the output folder --------------------------------------------------------------------------
