@@ -688,6 +688,8 @@ def run_sweep(sweep: Sweep | Sequence[Case], out, *, case_fn: Callable | None = 
             finally:
                 if own:
                     _shutdown(lanes, abort=not finished)
+                if not finished:  # interrupted: leave the table current with what did finish
+                    folder.write_table(list(rows.values()), params)
         bar.close()
         ordered = [rows[c.id] for c in cases if c.id in rows]
         folder.write_table(ordered, params, parquet=True)
