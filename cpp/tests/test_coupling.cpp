@@ -15,28 +15,13 @@
 
 #include "coupling.hpp"
 #include "errors.hpp"
+#include "test_eyes.hpp"
 
 using namespace eyelens;
+using eyelens::testing::c2_eye;
 
 namespace {
 
-// The average eye in C2 mode (NOTES.md 1.1-1.3) from its primary parameters.
-OcularSurface average_eye() {
-    const double K_c = 0.775, e2 = 0.32, R_s = 1.2;
-    const double b_c = (1 - e2) * K_c, a_c = std::sqrt(K_c * b_c), k = b_c * b_c / (a_c * a_c);
-    const double z_s = -0.377 - std::sqrt(R_s * R_s - 0.75 * 0.75);
-    const double rc = 0.5, rs = 0.7, A = rc - rs, B = rs - rc;
-    const double q = b_c * b_c - k * rc * rc;
-    const double c0 = -b_c + std::sqrt(q), c1 = -k * rc / std::sqrt(q),
-                 c2 = -k / std::sqrt(q) - k * k * rc * rc / std::pow(q, 1.5);
-    const double sq = std::sqrt(R_s * R_s - rs * rs);
-    const double s0 = z_s + sq, s1 = -rs / sq, s2 = -R_s * R_s / (sq * sq * sq);
-    const double l1 = c0 / (A * A * A), l2 = (c1 - 3 * A * A * l1) / (A * A * A),
-                 l3 = (c2 - 6 * A * l1 - 6 * A * A * l2) / (2 * A * A * A);
-    const double l4 = s0 / (B * B * B), l5 = (s1 - 3 * B * B * l4) / (B * B * B),
-                 l6 = (s2 - 6 * B * l4 - 6 * B * B * l5) / (2 * B * B * B);
-    return OcularSurface{a_c, b_c, rc, rs, {l1, l2, l3, l4, l5, l6}, z_s, R_s, 1.2};
-}
 
 // P2 mesh of {0 <= r <= r_max, z_b <= z <= h(r)}: (s, t) in [0,1]^2 -> (r_max s, z_b + t (h - z_b)),
 // Every node goes through the map, so the top edges follow h exactly at their three nodes.
@@ -74,7 +59,7 @@ std::vector<double> grid(double R_lens, int n) {
 double max_norm(const Eigen::MatrixX2d& u) { return u.rowwise().norm().maxCoeff(); }
 
 struct Coupling : ::testing::Test {
-    OcularSurface h = average_eye();
+    OcularSurface h = c2_eye();
     EyeSolver eye{eye_mesh(h, 48, 8), 0.49, 6};
     LensPosterior g{0.87, 0.809483, 0.7};  // the average lens (NOTES.md 2: b from K, z_lens, R_lens)
     Thickness tau = Thickness::constant(0.01);  // 100 um

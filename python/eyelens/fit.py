@@ -31,7 +31,6 @@ import csv
 import functools
 import io
 import math
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -39,6 +38,7 @@ import numpy as np
 
 from . import geometry
 from .errors import ParameterError
+from .files import read_toml
 from .scene import KEYS_BY_NAME, Scene, _flatten
 from .sweep import Case, Sweep, case_id, run_sweep, solve_case
 
@@ -85,14 +85,8 @@ class Catalogue:
 
 
 def load_catalogue(path) -> Catalogue:
-    p = Path(path)
-    try:
-        data = tomllib.loads(p.read_text())
-    except FileNotFoundError:
-        raise ParameterError(f"--lenses {str(p)!r}: file does not exist") from None
-    except tomllib.TOMLDecodeError as e:
-        raise ParameterError(f"--lenses {str(p)!r}: not valid TOML: {e}") from None
-    return catalogue_from_dict(data, source=str(p))
+    data = read_toml(path, "--lenses")
+    return catalogue_from_dict(data, source=str(path))
 
 
 def catalogue_from_dict(data: dict, source: str = "") -> Catalogue:

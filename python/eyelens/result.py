@@ -8,13 +8,14 @@ Folders are written to a temporary sibling and renamed, so a crash never leaves 
 from __future__ import annotations
 
 import json
-import os
 import shutil
 import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+
+from .files import commit_folder, json_default
 
 GROUPS = ("lens", "surface", "fields", "strip", "history")
 
@@ -57,14 +58,7 @@ class Result:
         tmp = Path(tempfile.mkdtemp(prefix=f".{folder.name}.", dir=folder.parent))
         try:
             self._write(tmp, vtu=self.scene.get("output", {}).get("vtu", True) if vtu is None else vtu)
-            if folder.exists():
-                old = folder.with_name(f".{folder.name}.old")
-                shutil.rmtree(old, ignore_errors=True)
-                os.replace(folder, old)
-                os.replace(tmp, folder)
-                shutil.rmtree(old, ignore_errors=True)
-            else:
-                os.replace(tmp, folder)
+            commit_folder(tmp, folder)
         except BaseException:
             shutil.rmtree(tmp, ignore_errors=True)
             raise
@@ -72,7 +66,7 @@ class Result:
 
     def _write(self, d: Path, vtu: bool):
         (d / "summary.json").write_text(json.dumps({**self.summary, "scene": self.scene}, indent=2,
-                                                   default=_json_default) + "\n")
+                                                   default=json_default) + "\n")
         _write_csv(d / "lens_profile.csv", self.lens, "s")
         _write_csv(d / "surface_profile.csv", self.surface, "r")
         arrays = {f"{g}/{k}": np.asarray(v) for g in GROUPS for k, v in getattr(self, g).items()}
@@ -117,11 +111,3 @@ def _write_csv(path: Path, cols: dict, first: str):
     names = [first] + [k for k in cols if k != first]
     arr = np.column_stack([np.asarray(cols[k], dtype=float) for k in names])
     np.savetxt(path, arr, delimiter=",", header=",".join(names), comments="", fmt="%.10g")
-
-
-def _json_default(o):
-    if isinstance(o, np.generic):
-        return o.item()
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    raise TypeError(f"not JSON serialisable: {type(o).__name__}")

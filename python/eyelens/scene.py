@@ -13,13 +13,13 @@ from __future__ import annotations
 
 import json
 import math
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable
 
 from . import geometry
 from .errors import ParameterError, check_number, check_range
+from .files import read_toml
 
 
 @dataclass(frozen=True)
@@ -237,18 +237,7 @@ class Scene:
 
     @staticmethod
     def from_toml(path) -> "Scene":
-        p = Path(path)
-        try:
-            data = tomllib.loads(p.read_text())
-        except FileNotFoundError:
-            raise ParameterError(f"scene file {str(p)!r} does not exist") from None
-        except UnicodeDecodeError as e:
-            raise ParameterError(f"scene file {str(p)!r} is not UTF-8 text: {e.reason} at byte {e.start}") from None
-        except OSError as e:  # a directory, no permission, ...
-            raise ParameterError(f"scene file {str(p)!r} cannot be read: {e.strerror or e}") from None
-        except tomllib.TOMLDecodeError as e:
-            raise ParameterError(f"scene file {str(p)!r} is not valid TOML: {e}") from None
-        return Scene(data)
+        return Scene(read_toml(path, "scene file"))
 
     # -- model objects -----------------------------------------------------------------------
     def eye_shape(self) -> geometry.EyeShape:

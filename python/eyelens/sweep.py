@@ -41,7 +41,6 @@ import shutil
 import sys
 import threading
 import time
-import tomllib
 import traceback
 from collections import deque
 from contextlib import contextmanager
@@ -51,7 +50,8 @@ from pathlib import Path
 from typing import Callable, Iterable, Sequence
 
 from .errors import EyelensError, ParameterError
-from .scene import KEYS_BY_NAME, Scene, _flatten, _unflatten
+from .files import commit_folder, json_default, read_toml
+from .scene import KEYS_BY_NAME, Scene, _flatten
 
 RANGE_KINDS = ("linspace", "logspace")
 TOP_LEVEL = ("description", "base", "grid", "zip", "outputs")
@@ -162,12 +162,7 @@ class Sweep:
 def load_sweep(path, overrides: dict | None = None) -> Sweep:
     """Read and validate a sweep file; ``overrides`` (dotted keys) are applied to the base scene."""
     p = Path(path)
-    try:
-        data = tomllib.loads(p.read_text())
-    except FileNotFoundError:
-        raise ParameterError(f"sweep file {str(p)!r} does not exist") from None
-    except tomllib.TOMLDecodeError as e:
-        raise ParameterError(f"sweep file {str(p)!r} is not valid TOML: {e}") from None
+    data = read_toml(p, "sweep file")
     return sweep_from_dict(data, base_dir=p.parent, overrides=overrides, source=str(p))
 
 
@@ -353,26 +348,11 @@ def commit_case(out: Path, cid: str, row: dict, result=None, tb: str | None = No
             row["time_s"] = time.perf_counter() - t0
         # No fsync per case: the renames make a killed sweep safe, and an fsync costs as much as
         # a tenth of a fast case. After a power loss a torn row.json reads as "not done".
-        (stage / "row.json").write_text(json.dumps(row, indent=1, default=_json_default) + "\n")
-        target = cases / cid
-        if target.exists():  # a retried case replaces its old folder
-            old = cases / f".old-{cid}-{os.getpid()}"
-            os.replace(target, old)
-            os.replace(stage, target)
-            shutil.rmtree(old, ignore_errors=True)
-        else:
-            os.replace(stage, target)
+        (stage / "row.json").write_text(json.dumps(row, indent=1, default=json_default) + "\n")
+        commit_folder(stage, cases / cid)  # a retried case replaces its old folder
     except BaseException:
         shutil.rmtree(stage, ignore_errors=True)
         raise
-
-
-def _json_default(o):
-    if hasattr(o, "item"):
-        return o.item()
-    if hasattr(o, "tolist"):
-        return o.tolist()
-    raise TypeError(f"not JSON serialisable: {type(o).__name__}")
 
 
 def _write_atomic(path: Path, text: str):
