@@ -10,6 +10,7 @@ export MPLBACKEND := Agg
 .PHONY: demo test deps venv install ctest pytest sanitize dev bench clean
 
 demo: install
+	$(VENV)/bin/eyelens geometry --out out/geometry
 	$(VENV)/bin/eyelens run --out out/baseline
 
 # sanitize: the C++ tests again under AddressSanitizer (with leak checks) and UBSan.

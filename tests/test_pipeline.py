@@ -149,3 +149,11 @@ def test_cli_bad_input_is_one_line(args, code, key, tmp_path):
     assert p.returncode == code
     lines = p.stderr.strip().splitlines()
     assert len(lines) == 1 and key in lines[0] and "Traceback" not in p.stderr
+
+
+def test_cli_geometry_draws_the_input_figures(tmp_path):
+    p = _cli("geometry", "--out", str(tmp_path / "g"), "--set", "mesh.size=0.02")
+    assert p.returncode == 0, p.stderr
+    for f in ("eye_geometry.png", "thickness.png", "mesh.png", "modulus.png"):
+        assert (tmp_path / "g" / f).stat().st_size > 10_000, f
+    assert "vertices" in p.stdout

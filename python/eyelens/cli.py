@@ -99,7 +99,16 @@ def cmd_geometry(a):
 
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
-    paths = [g.eye_geometry_figure(out / "eye_geometry.png"), g.thickness_figure(out / "thickness.png")]
+    from .mesh import mesh_eye
+
+    scene = load_scene(a.scene, a.set)
+    eye = scene.eye_shape()
+    mesh = mesh_eye(eye, size=scene["mesh.size"])
+    paths = [g.eye_geometry_figure(out / "eye_geometry.png"), g.thickness_figure(out / "thickness.png"),
+             g.mesh_figure(mesh, out / "mesh.png")]
+    if eye.R_s == eye.R_eye:  # the heterogeneous field is defined on these eyes only
+        paths.append(g.modulus_figure(eye, out / "modulus.png"))
+    print(f"mesh: {mesh.n_vertices} vertices, {mesh.n_nodes} nodes, max edge {mesh.max_edge_length:.4f} cm")
     print("wrote " + ", ".join(str(p) for p in paths))
     return 0
 
@@ -187,7 +196,11 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--quiet", action="store_true", help="no banner and no per-iteration progress")
     r.set_defaults(func=cmd_run)
 
-    g = sub.add_parser("geometry", help="draw the eye/lens geometry and thickness figures")
+    g = sub.add_parser("geometry", help="draw the geometry, thickness, mesh and modulus figures",
+                       description="Draw the paper's Figure eye_geometry, the thickness profile, the mesh of "
+                                   "the scene's eye and (for average-sclera eyes) the heterogeneous modulus.")
+    g.add_argument("scene", nargs="?", help="scene TOML file whose eye and mesh to draw (default: baseline)")
+    g.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a scene key (repeatable)")
     g.add_argument("--out", default="out/geometry", help="output folder (default: %(default)s)")
     g.set_defaults(func=cmd_geometry)
 
