@@ -7,6 +7,7 @@ add_library(eyelens_core STATIC
   point_locator.cpp
   stress.cpp
   coupling.cpp
+  anderson.cpp
 )
 target_include_directories(eyelens_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(eyelens_core PUBLIC
@@ -39,7 +40,7 @@ endif()
 if(EYELENS_TESTS)
   find_package(GTest REQUIRED)
 
-  foreach(t surface lens elasticity coupling)
+  foreach(t surface lens elasticity coupling anderson)
     add_executable(test_${t} tests/test_${t}.cpp)
     target_link_libraries(test_${t} PRIVATE eyelens_core GTest::gtest_main)
     add_test(NAME ${t} COMMAND test_${t})

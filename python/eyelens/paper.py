@@ -11,6 +11,7 @@ with ``eye.limbus = "paper"`` (scenes/paper/*.toml); the baseline also runs in C
 from __future__ import annotations
 
 import csv
+import multiprocessing
 import math
 import time
 from concurrent.futures import ProcessPoolExecutor
@@ -271,13 +272,14 @@ def run_shapes(out: Path):
                        > res[("steep_cornea", l)].summary["p0"] for l in LENSES)
     sclera_edge = all(abs(res[("average", l)].summary["p_edge"]) > abs(res[("flat_sclera", l)].summary["p_edge"])
                       for l in LENSES)
-    s_eff = {k: r.summary["S_eff_max"] for k, r in res.items()}
+    # strip averages, as the paper's figures use, so the lens-edge jump does not decide the ranking
+    s_eff = {k: float(np.nanmax(strip_average(r)[1])) for k, r in res.items()}
     rows += [
         _bool_row("cornea_trend", "shapes", "p(0) falls from flat to steep cornea (every lens)", cornea_trend,
                   "for every lens" if cornea_trend else "not for every lens"),
         _bool_row("sclera_edge", "shapes", "|p| at the lens edge is larger on the average than on the flat sclera",
                   sclera_edge, "for every lens" if sclera_edge else "not for every lens"),
-        _bool_row("seff_largest", "shapes", "flat cornea + flat lens give the largest effective stress",
+        _bool_row("seff_largest", "shapes", "flat cornea + flat lens give the largest effective stress (0.02 cm strip average)",
                   max(s_eff, key=s_eff.get) == ("flat_cornea", "flat"), "+".join(max(s_eff, key=s_eff.get)),
                   note="seff-largest"),
     ]
@@ -392,7 +394,8 @@ def run(out="out/paper", only=None, workers: int = 2, log=print) -> list[Row]:
     names = [n for n in SCENARIOS if not only or n in only]
     rows: dict[str, list[Row]] = {}
     t0 = time.perf_counter()
-    with ProcessPoolExecutor(max_workers=max(1, workers)) as ex:
+    # spawn, not fork: a forked child inherits locks held by the parent's threads (gmsh, BLAS)
+    with ProcessPoolExecutor(max_workers=max(1, workers), mp_context=multiprocessing.get_context("spawn")) as ex:
         for name, rs, figs, dt in ex.map(_run_one, names, [str(out)] * len(names)):
             rows[name] = [Row(**r) for r in rs]
             log(f"  {name:<14s} {dt:6.1f} s  {len(rs)} statements, figures: {', '.join(Path(f).name for f in figs)}")
