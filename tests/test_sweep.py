@@ -389,3 +389,18 @@ def test_cli_elastic_E_sweep_reproduces_the_papers_doubling_factor(tmp_path):
         assert 1.9 < rows[2 * E]["un_abs_max"] / rows[E]["un_abs_max"] < 2.0
     assert 1.6 < rows[10.0]["un_abs_max"] / rows[5.0]["un_abs_max"] < 2.0
     assert [r["stages_s.factorization"] > 0 for r in rows.values()].count(True) <= 2  # once per worker
+
+
+def test_a_worker_death_does_not_kill_a_sweep_process_that_has_meshed(tmp_path):
+    """gmsh.initialize resets SIGPIPE to its default (terminate); the sweep must not die when it
+    writes to the pipe of a worker that died."""
+    import signal
+
+    signal.signal(signal.SIGPIPE, signal.SIG_DFL)  # what meshing in this process does
+    try:
+        sw = Sweep.build({}, grid={"lens.E": [0.1, CRASH_E, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7]})
+        run = run_sweep(sw, tmp_path / "o", case_fn=fake_case, workers=2, progress=False)
+        assert run.failed == 1 and len(run.rows) == 8
+        assert signal.getsignal(signal.SIGPIPE) == signal.SIG_IGN  # the write raises, not kills
+    finally:
+        signal.signal(signal.SIGPIPE, signal.SIG_IGN)

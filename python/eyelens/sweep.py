@@ -38,6 +38,7 @@ import math
 import multiprocessing
 import os
 import shutil
+import signal
 import sys
 import threading
 import time
@@ -648,6 +649,7 @@ def run_sweep(sweep: Sweep | Sequence[Case], out, *, case_fn: Callable | None = 
         cases, params = list(sweep), list(params or [])
         sweep = Sweep(Scene(), list(params), list(cases))
     case_fn = case_fn or solve_case
+    _ignore_sigpipe()
     folder = SweepFolder(out)
     folder.lock()
     t0 = time.perf_counter()
@@ -676,6 +678,14 @@ def run_sweep(sweep: Sweep | Sequence[Case], out, *, case_fn: Callable | None = 
         return SweepRun(folder.out, ordered, computed, len(cases) - len(pending), time.perf_counter() - t0)
     finally:
         folder.unlock()
+
+
+def _ignore_sigpipe():
+    """Python ignores SIGPIPE (a write to a closed pipe raises instead), but gmsh.initialize
+    resets it to the default, which kills the process. A process that has meshed would then die
+    when it writes to the pipe of a worker that just died; restore Python's setting."""
+    if hasattr(signal, "SIGPIPE") and threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGPIPE, signal.SIG_IGN)
 
 
 def _lanes(executor, workers, n_pending) -> tuple[list[Lane], bool]:
