@@ -298,3 +298,13 @@ def test_mesh_figure_writes_png(tmp_path, case):
     _, m = case
     path = mesh_figure(m, tmp_path / "mesh.png")
     assert path.stat().st_size > 10_000 and path.read_bytes()[:4] == b"\x89PNG"
+
+
+def test_meshing_keeps_pythons_sigpipe_handling():
+    # gmsh.initialize resets SIGPIPE to SIG_DFL; a process that meshed would then die on a write to
+    # a closed pipe (seen as exit 141 of the test suite) instead of getting BrokenPipeError.
+    import signal
+
+    before = signal.getsignal(signal.SIGPIPE)
+    mesh_eye(eye("average"), size=0.02)
+    assert signal.getsignal(signal.SIGPIPE) == before

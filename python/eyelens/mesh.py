@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import json
 import math
+import signal
 import threading
 from dataclasses import dataclass, field
 
@@ -360,7 +361,12 @@ def _run_gmsh(eye: EyeShape, pieces, s: _Sizes) -> dict:
 
     own = not gmsh.isInitialized()
     if own:
+        pipe = signal.getsignal(signal.SIGPIPE)
         gmsh.initialize(readConfigFiles=False, interruptible=False)
+        # gmsh resets SIGPIPE to its default (kill the process); Python's own setting makes a
+        # write to a closed pipe raise instead, so put it back (possible in the main thread only).
+        if threading.current_thread() is threading.main_thread():
+            signal.signal(signal.SIGPIPE, pipe)
     try:
         gmsh.model.add("eyelens_omega")
         _set_options(gmsh)
