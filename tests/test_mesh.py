@@ -301,10 +301,14 @@ def test_mesh_figure_writes_png(tmp_path, case):
 
 
 def test_meshing_keeps_pythons_sigpipe_handling():
-    # gmsh.initialize resets SIGPIPE to SIG_DFL; a process that meshed would then die on a write to
-    # a closed pipe (seen as exit 141 of the test suite) instead of getting BrokenPipeError.
-    import signal
+    # gmsh.initialize resets SIGPIPE to SIG_DFL in C (Python's signal.getsignal does not see it);
+    # a process that meshed then died on a write to a closed pipe (seen as exit 141 of the test
+    # suite) instead of getting BrokenPipeError. Checked in a child process, by the real write.
+    import subprocess
+    import sys
 
-    before = signal.getsignal(signal.SIGPIPE)
-    mesh_eye(eye("average"), size=0.02)
-    assert signal.getsignal(signal.SIGPIPE) == before
+    script = ("import os\nfrom eyelens.geometry import eye\nfrom eyelens.mesh import mesh_eye\n"
+              "mesh_eye(eye('average'), size=0.02)\nr, w = os.pipe()\nos.close(r)\n"
+              "try:\n    os.write(w, b'x')\nexcept BrokenPipeError:\n    print('raised')\n")
+    p = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=60)
+    assert p.returncode == 0 and p.stdout.strip() == "raised", (p.returncode, p.stderr)
