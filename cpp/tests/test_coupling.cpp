@@ -36,14 +36,7 @@ P2Mesh eye_mesh(const OcularSurface& h, int ns, int nt, double r_max = 0.95, dou
             const double sr = i / (mi - 1.0), r = r_max * (graded ? sr * sr : sr), t = j / (mj - 1.0);
             mesh.points.row(id(i, j)) << r, z_b + t * (h.h(r) - z_b);
         }
-    for (int j = 0; j < nt; ++j)
-        for (int i = 0; i < ns; ++i) {
-            const int I = 2 * i, J = 2 * j;
-            mesh.triangles.push_back({id(I, J), id(I + 2, J), id(I + 2, J + 2), id(I + 1, J), id(I + 2, J + 1),
-                                      id(I + 1, J + 1)});
-            mesh.triangles.push_back({id(I, J), id(I + 2, J + 2), id(I, J + 2), id(I + 1, J + 1), id(I + 1, J + 2),
-                                      id(I, J + 1)});
-        }
+    eyelens::testing::add_structured_triangles(mesh, ns, nt);
     for (int i = 0; i < ns; ++i) mesh.surface_edges.push_back({id(2 * i, mj - 1), id(2 * i + 2, mj - 1), id(2 * i + 1, mj - 1)});
     for (int j = 0; j < mj; ++j) mesh.axis_nodes.push_back(id(0, j));
     for (int i = 0; i < mi; ++i) mesh.bottom_nodes.push_back(id(i, 0));

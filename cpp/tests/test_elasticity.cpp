@@ -12,6 +12,7 @@
 #include "p2_element.hpp"
 #include "quadrature.hpp"
 #include "stress.hpp"
+#include "test_eyes.hpp"
 
 using namespace eyelens;
 
@@ -33,15 +34,7 @@ P2Mesh square_mesh(int n, const std::function<Eigen::Vector2d(double, double)>& 
     mesh.points.resize(m * m, 2);
     for (int j = 0; j < m; ++j)
         for (int i = 0; i < m; ++i) mesh.points.row(id(i, j)) = phi(i / (m - 1.0), j / (m - 1.0)).transpose();
-    for (int j = 0; j < n; ++j)
-        for (int i = 0; i < n; ++i) {
-            const int I = 2 * i, J = 2 * j;
-            // Two counter-clockwise triangles per cell, split along the diagonal (I,J)-(I+2,J+2).
-            mesh.triangles.push_back({id(I, J), id(I + 2, J), id(I + 2, J + 2), id(I + 1, J), id(I + 2, J + 1),
-                                      id(I + 1, J + 1)});
-            mesh.triangles.push_back({id(I, J), id(I + 2, J + 2), id(I, J + 2), id(I + 1, J + 1), id(I + 1, J + 2),
-                                      id(I, J + 1)});
-        }
+    eyelens::testing::add_structured_triangles(mesh, n, n);
     auto side_t = [&](int j) {  // edges along t = const
         for (int k = 0; k < n; ++k) mesh.surface_edges.push_back({id(2 * k, j), id(2 * k + 2, j), id(2 * k + 1, j)});
     };

@@ -1,8 +1,9 @@
-// Test eyes for the C++ unit tests, built from the paper's primary parameters so that the
-// tests do not depend on the Python geometry module.
+// Test eyes and meshes for the C++ unit tests, built here so that the tests do not depend on
+// the Python geometry and mesh modules.
 #pragma once
 #include <cmath>
 
+#include "elasticity.hpp"
 #include "surface.hpp"
 
 namespace eyelens::testing {
@@ -23,6 +24,22 @@ inline OcularSurface c2_eye(double K_c = 0.775, double e2 = 0.32, double R_s = 1
     const double l4 = s0 / (B * B * B), l5 = (s1 - 3 * B * B * l4) / (B * B * B),
                  l6 = (s2 - 6 * B * l4 - 6 * B * B * l5) / (2 * B * B * B);
     return OcularSurface{a_c, b_c, rc, rs, {l1, l2, l3, l4, l5, l6}, z_s, R_s, 1.2};
+}
+
+// The 6-node triangles of a structured ni x nj cell grid whose nodes (a half-step grid of
+// 2 ni + 1 by 2 nj + 1) are numbered row by row: two counter-clockwise triangles per cell,
+// split along the diagonal (I, J)-(I+2, J+2).
+inline void add_structured_triangles(P2Mesh& mesh, int ni, int nj) {
+    const int stride = 2 * ni + 1;
+    auto id = [&](int i, int j) { return j * stride + i; };
+    for (int j = 0; j < nj; ++j)
+        for (int i = 0; i < ni; ++i) {
+            const int I = 2 * i, J = 2 * j;
+            mesh.triangles.push_back({id(I, J), id(I + 2, J), id(I + 2, J + 2), id(I + 1, J), id(I + 2, J + 1),
+                                      id(I + 1, J + 1)});
+            mesh.triangles.push_back({id(I, J), id(I + 2, J + 2), id(I, J + 2), id(I + 1, J + 1), id(I + 1, J + 2),
+                                      id(I, J + 1)});
+        }
 }
 
 }  // namespace eyelens::testing
