@@ -24,8 +24,24 @@ if(EYELENS_PYTHON)
     bindings/bind_geometry.cpp
     bindings/bind_lens.cpp
     bindings/bind_eye.cpp
-    bindings/bind_coupling.cpp)
+    bindings/bind_coupling.cpp
+    bindings/bind_info.cpp)
   target_link_libraries(_core PRIVATE eyelens_core)
+  # Provenance: the commit this build comes from (only bind_info.cpp recompiles when it moves).
+  find_package(Git QUIET)
+  set(EYELENS_GIT_COMMIT "")
+  set(EYELENS_GIT_DIRTY 0)
+  if(GIT_FOUND AND EXISTS ${PROJECT_SOURCE_DIR}/.git)
+    execute_process(COMMAND ${GIT_EXECUTABLE} -C ${PROJECT_SOURCE_DIR} rev-parse HEAD
+                    OUTPUT_VARIABLE EYELENS_GIT_COMMIT OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+    execute_process(COMMAND ${GIT_EXECUTABLE} -C ${PROJECT_SOURCE_DIR} status --porcelain --untracked-files=no
+                    OUTPUT_VARIABLE _dirty OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+    if(_dirty)
+      set(EYELENS_GIT_DIRTY 1)
+    endif()
+  endif()
+  set_source_files_properties(bindings/bind_info.cpp PROPERTIES COMPILE_DEFINITIONS
+    "EYELENS_GIT_COMMIT=\"${EYELENS_GIT_COMMIT}\";EYELENS_GIT_DIRTY=${EYELENS_GIT_DIRTY}")
   install(TARGETS _core DESTINATION eyelens)
   # The scene files travel with the package (eyelens.scenes_dir()).
   install(DIRECTORY ${PROJECT_SOURCE_DIR}/scenes/ DESTINATION eyelens/scenes)

@@ -10,6 +10,7 @@ void bind_geometry(py::module_& m);
 void bind_lens(py::module_& m);
 void bind_eye(py::module_& m);
 void bind_coupling(py::module_& m);
+void bind_info(py::module_& m);
 
 PYBIND11_MODULE(_core, m) {
     m.doc() = "eyelens C++ core: ocular surface, Maki-Ross lens, axisymmetric P2 eye, coupling";
@@ -18,4 +19,5 @@ PYBIND11_MODULE(_core, m) {
     bind_lens(m);
     bind_eye(m);
     bind_coupling(m);
+    bind_info(m);
 }

@@ -73,19 +73,18 @@ def headline_table(summary: dict) -> str:
 
 
 def cmd_run(a):
-    from . import pipeline
+    from . import folders, pipeline
     from .plots.results import write_run_figures
 
     scene = load_scene(a.scene, a.set, a.accuracy)
+    folders.check_target(a.out, overwrite=a.overwrite)  # refuse before the work, not after
     if not a.quiet:
         print(f"eyelens run: {a.scene or 'baseline scene'} -> {a.out}", file=sys.stderr)
     result = pipeline.solve(scene, progress=_progress(a.quiet))
-    folder = result.save(a.out)
-    written = sorted(p.name for p in folder.iterdir())
-    if scene["output.figures"]:
-        written += [p.name for p in write_run_figures(result, folder)]
+    folder = _save_run(result, a, write_run_figures if scene["output.figures"] else None)
     print(headline_table(result.summary))
-    print(f"wrote {folder}/: {', '.join(sorted(set(written)))}")
+    written = sorted(p.name for p in folder.iterdir())
+    print(f"wrote {folder}/: {', '.join(written)}")
     for w in result.summary.get("warnings", []):
         print(f"eyelens: warning: {w}", file=sys.stderr)
     if not result.converged:
@@ -94,22 +93,33 @@ def cmd_run(a):
     return 0
 
 
-def cmd_geometry(a):
-    from .plots import geometry as g
+def _save_run(result, a, extras) -> Path:
+    """Save into --out; a result that did not converge goes beside a converged one it would replace."""
+    from .result import KeptConverged
 
-    out = Path(a.out)
-    out.mkdir(parents=True, exist_ok=True)
+    try:
+        return result.save(a.out, overwrite=a.overwrite, replace_converged=a.replace_converged, extras=extras)
+    except KeptConverged as e:
+        aside = Path(a.out).with_name(Path(a.out).name + ".not-converged")
+        print(f"eyelens: {e}; this result went to {aside}", file=sys.stderr)
+        return result.save(aside, overwrite=True, extras=extras)
+
+
+def cmd_geometry(a):
+    from . import folders
     from .mesh import mesh_eye
+    from .plots import geometry as g
 
     scene = load_scene(a.scene, a.set)
     eye = scene.eye_shape()
-    mesh = mesh_eye(eye, size=scene["mesh.size"])
-    paths = [g.eye_geometry_figure(out / "eye_geometry.png"), g.thickness_figure(out / "thickness.png"),
-             g.mesh_figure(mesh, out / "mesh.png")]
-    if eye.R_s == eye.R_eye:  # the heterogeneous field is defined on these eyes only
-        paths.append(g.modulus_figure(eye, out / "modulus.png"))
+    with folders.staged(a.out, "geometry", overwrite=a.overwrite) as out:
+        mesh = mesh_eye(eye, size=scene["mesh.size"])
+        paths = [g.eye_geometry_figure(out / "eye_geometry.png"), g.thickness_figure(out / "thickness.png"),
+                 g.mesh_figure(mesh, out / "mesh.png")]
+        if eye.R_s == eye.R_eye:  # the heterogeneous field is defined on these eyes only
+            paths.append(g.modulus_figure(eye, out / "modulus.png"))
     print(f"mesh: {mesh.n_vertices} vertices, {mesh.n_nodes} nodes, max edge {mesh.max_edge_length:.4f} cm")
-    print("wrote " + ", ".join(str(p) for p in paths))
+    print("wrote " + ", ".join(str(Path(a.out) / p.name) for p in paths))
     return 0
 
 
@@ -119,8 +129,11 @@ def cmd_paper(a):
     unknown = set(a.only or ()) - set(paper.SCENARIOS)
     if unknown:
         raise ParameterError(f"--only {sorted(unknown)}: allowed scenarios are {paper.SCENARIOS}")
+    from . import folders
+
+    folders.check_target(a.out, overwrite=a.overwrite)  # before the banner and the work
     print(f"eyelens paper: scenarios {', '.join(a.only or paper.SCENARIOS)} -> {a.out}", file=sys.stderr)
-    paper.run(a.out, only=a.only, workers=a.workers, log=lambda m: print(m, file=sys.stderr, flush=True))
+    paper.run(a.out, only=a.only, workers=a.workers, overwrite=a.overwrite, log=lambda m: print(m, file=sys.stderr, flush=True))
     return 0
 
 
@@ -194,6 +207,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="override a scene key, e.g. --set lens.E=0.4 (repeatable)")
     r.add_argument("--accuracy", choices=("fast", "balanced", "accurate"), help="accuracy preset")
     r.add_argument("--quiet", action="store_true", help="no banner and no per-iteration progress")
+    _overwrite_args(r, converged=True)
     r.set_defaults(func=cmd_run)
 
     g = sub.add_parser("geometry", help="draw the geometry, thickness, mesh and modulus figures",
@@ -202,6 +216,7 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("scene", nargs="?", help="scene TOML file whose eye and mesh to draw (default: baseline)")
     g.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a scene key (repeatable)")
     g.add_argument("--out", default="out/geometry", help="output folder (default: %(default)s)")
+    _overwrite_args(g)
     g.set_defaults(func=cmd_geometry)
 
     pp = sub.add_parser("paper", help="reproduce every scenario of the paper and compare with its statements",
@@ -210,6 +225,7 @@ def build_parser() -> argparse.ArgumentParser:
     pp.add_argument("--out", default="out/paper", help="output folder (default: %(default)s)")
     pp.add_argument("--only", nargs="+", metavar="NAME", help="run only these scenarios")
     pp.add_argument("--workers", type=int, default=2, help="parallel processes (default: %(default)s)")
+    _overwrite_args(pp)
     pp.set_defaults(func=cmd_paper)
 
     w = sub.add_parser("sweep", help="run a parameter sweep (parallel, resumable) and write its table",
@@ -241,6 +257,15 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--check", nargs="+", metavar="SCENE", help="validate these scene files")
     s.set_defaults(func=cmd_scene)
     return p
+
+
+def _overwrite_args(p, converged=False):
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace an earlier eyelens output in --out (never a folder eyelens did not write)")
+    if converged:
+        p.add_argument("--replace-converged", action="store_true",
+                       help="with --overwrite: let a result that did not converge replace a converged one "
+                            "(else it is written to <out>.not-converged)")
 
 
 def _parallel_args(p):

@@ -1,12 +1,10 @@
-"""Reading input files and writing results so that a crash never leaves half a result.
+"""Reading input files; the JSON encoder of everything eyelens writes.
 
-Every reader turns a missing, unreadable or malformed file into a ParameterError naming it;
-every writer stages its output beside the target and renames it into place.
+Every reader turns a missing, unreadable or malformed file into a ParameterError naming it.
+Output folders are committed by :mod:`eyelens.folders`.
 """
 from __future__ import annotations
 
-import os
-import shutil
 import tomllib
 from pathlib import Path
 
@@ -26,18 +24,6 @@ def read_toml(path, what: str) -> dict:
         raise ParameterError(f"{what} {str(p)!r} cannot be read: {e.strerror or e}") from None
     except tomllib.TOMLDecodeError as e:
         raise ParameterError(f"{what} {str(p)!r} is not valid TOML: {e}") from None
-
-
-def commit_folder(stage: Path, target: Path):
-    """Move a fully written folder ``stage`` to ``target`` by renames, replacing an old one."""
-    if target.exists():
-        old = target.with_name(f".old-{target.name}-{os.getpid()}")
-        shutil.rmtree(old, ignore_errors=True)
-        os.replace(target, old)
-        os.replace(stage, target)
-        shutil.rmtree(old, ignore_errors=True)
-    else:
-        os.replace(stage, target)
 
 
 def json_default(o):

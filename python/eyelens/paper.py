@@ -20,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
+from . import folders
 from .scene import Scene, scenes_dir
 
 SCENARIOS = ("geometry", "baseline", "material", "thickness", "shapes", "heterogeneous", "mesh")
@@ -387,10 +388,15 @@ def write_comparison(rows: list[Row], out: Path):
     (out / "comparison.md").write_text("\n".join(lines) + "\n")
 
 
-def run(out="out/paper", only=None, workers: int = 2, log=print) -> list[Row]:
-    """Run the scenarios (all, or ``only``), write figures and the comparison; return the rows."""
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+def run(out="out/paper", only=None, workers: int = 2, log=print, overwrite: bool = False) -> list[Row]:
+    """Run the scenarios (all, or ``only``), write figures and the comparison; return the rows.
+
+    ``out`` is committed whole when every scenario is done (see :mod:`eyelens.folders`)."""
+    with folders.staged(out, "paper", overwrite=overwrite) as stage:
+        return _run_into(stage, Path(out), only, workers, log)
+
+
+def _run_into(out: Path, final: Path, only, workers, log) -> list[Row]:
     names = [n for n in SCENARIOS if not only or n in only]
     rows: dict[str, list[Row]] = {}
     t0 = time.perf_counter()
@@ -403,5 +409,5 @@ def run(out="out/paper", only=None, workers: int = 2, log=print) -> list[Row]:
     write_comparison(ordered, out)
     n_ok = sum(r.verdict == "agrees" for r in ordered)
     log(f"eyelens paper: {n_ok}/{len(ordered)} statements agree; {time.perf_counter() - t0:.1f} s; "
-        f"see {out / 'comparison.md'}")
+        f"see {final / 'comparison.md'}")
     return ordered

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import _core, post
+from . import _core, post, provenance
 from .errors import ParameterError, SolverError
 from .result import Result
 from .scene import Scene
@@ -240,4 +240,5 @@ def _call(fn, *args):
 
 def _finish(scene, st, summary, **groups) -> Result:
     summary.update(st.report())
+    summary["provenance"] = provenance.record()
     return Result(scene=scene.to_dict(), summary=summary, **groups)

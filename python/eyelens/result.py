@@ -2,22 +2,25 @@
 
 A result folder holds ``summary.json`` (headline numbers and the scene that ran),
 ``lens_profile.csv``, ``surface_profile.csv``, ``result.npz`` (everything) and, when the
-fields were kept, ``fields.vtu`` for ParaView. Lengths in cm, stresses and pressures in MPa.
-Folders are written to a temporary sibling and renamed, so a crash never leaves half a result.
+fields were kept, ``fields.vtu`` for ParaView, the figures when asked, and ``manifest.json``
+(the checksum of every file; :mod:`eyelens.folders`). Lengths in cm, stresses and pressures in MPa.
+A folder is committed whole (a kill leaves the old one or the new one), replaces only an
+earlier eyelens folder and only when asked, and is verified when loaded.
 """
 from __future__ import annotations
 
 import json
-import shutil
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from .files import commit_folder, json_default
+from . import folders
+from .errors import ParameterError
+from .files import json_default
 
 GROUPS = ("lens", "surface", "fields", "strip", "history")
+RESULT_KINDS = ("result", "case")  # folders that may hold a result: eyelens run's, a sweep case
 
 
 @dataclass
@@ -50,21 +53,42 @@ class Result:
     def __getitem__(self, key):
         return self.summary[key]
 
-    # -- persistence ---------------------------------------------------------------------------
-    def save(self, folder, *, vtu: bool | None = None) -> Path:
-        """Write the result folder atomically and return its path."""
-        folder = Path(folder)
-        folder.parent.mkdir(parents=True, exist_ok=True)
-        tmp = Path(tempfile.mkdtemp(prefix=f".{folder.name}.", dir=folder.parent))
-        try:
-            self._write(tmp, vtu=self.scene.get("output", {}).get("vtu", True) if vtu is None else vtu)
-            commit_folder(tmp, folder)
-        except BaseException:
-            shutil.rmtree(tmp, ignore_errors=True)
-            raise
-        return folder
+    @property
+    def provenance(self) -> dict:
+        """What produced this result: versions, git commit, platform, UTC time."""
+        return self.summary.get("provenance", {})
 
-    def _write(self, d: Path, vtu: bool):
+    # -- persistence ---------------------------------------------------------------------------
+    def save(self, folder, *, overwrite: bool = False, replace_converged: bool = False,
+             vtu: bool | None = None, extras=None) -> Path:
+        """Write the result folder in one commit and return its path.
+
+        Parameters
+        ----------
+        folder : a new folder, an empty one, or (with ``overwrite``) an earlier eyelens folder.
+            Anything else raises :class:`~eyelens.errors.ParameterError` and is left untouched.
+        overwrite : replace an earlier eyelens folder (atomically: it stays complete until the
+            new one is).
+        replace_converged : let a result that did not converge replace a converged one (else
+            :class:`KeptConverged` is raised and nothing changes, even with ``overwrite``).
+        vtu : write ``fields.vtu`` (default: the scene's ``output.vtu``).
+        extras : ``extras(result, folder)`` writes more files (the figures) into the folder
+            before it is committed, so they belong to the same commit.
+        """
+        path = folders.check_target(folder, overwrite=overwrite)
+        old = folders.read_manifest(path) if path.is_dir() else None
+        if old and old.get("converged") and not self.converged and not replace_converged:
+            raise KeptConverged(f"{str(folder)!r} holds a converged result and this one did not converge: "
+                                "kept the old one (replace_converged=True replaces it)")
+        vtu = self.scene.get("output", {}).get("vtu", True) if vtu is None else vtu
+        with folders.staged(path, "result", overwrite=overwrite, meta={"converged": self.converged}) as d:
+            self.write_files(d, vtu=vtu)
+            if extras is not None:
+                extras(self, d)
+        return path
+
+    def write_files(self, d: Path, vtu: bool):
+        """The result's files into the folder ``d`` (no manifest: :meth:`save` commits)."""
         (d / "summary.json").write_text(json.dumps({**self.summary, "scene": self.scene}, indent=2,
                                                    default=json_default) + "\n")
         _write_csv(d / "lens_profile.csv", self.lens, "s")
@@ -76,7 +100,14 @@ class Result:
 
     @staticmethod
     def load(folder) -> "Result":
+        """Read a result folder back; a folder that is not one, or is damaged, raises ParameterError."""
         folder = Path(folder)
+        problem = folders.verify(folder)
+        if problem is not None:
+            raise ParameterError(f"not a complete eyelens result: {problem}")
+        m = folders.read_manifest(folder)
+        if m.get("kind") not in RESULT_KINDS or "summary.json" not in m["files"]:
+            raise ParameterError(f"{str(folder)!r} is an eyelens {m.get('kind')} folder without a result")
         summary = json.loads((folder / "summary.json").read_text())
         scene = summary.pop("scene")
         groups: dict = {g: {} for g in GROUPS}
@@ -102,6 +133,10 @@ class Result:
             if name in f and len(f[name]) == len(pts):
                 data[name] = f[name]
         return meshio.Mesh(pts, [("triangle6", f["triangles"])], point_data=data)
+
+
+class KeptConverged(ParameterError):
+    """Saving a result that did not converge would have replaced a converged one."""
 
 
 def _write_csv(path: Path, cols: dict, first: str):

@@ -37,7 +37,6 @@ import json
 import math
 import multiprocessing
 import os
-import shutil
 import signal
 import sys
 import threading
@@ -51,7 +50,8 @@ from pathlib import Path
 from typing import Callable, Iterable, Sequence
 
 from .errors import EyelensError, ParameterError
-from .files import commit_folder, json_default, read_toml
+from . import folders
+from .files import json_default, read_toml
 from .scene import KEYS_BY_NAME, Scene, _flatten
 
 RANGE_KINDS = ("linspace", "logspace")
@@ -333,27 +333,18 @@ def execute_case(case_fn: Callable, case: dict, out: str) -> dict:
 
 
 def commit_case(out: Path, cid: str, row: dict, result=None, tb: str | None = None, t0: float | None = None):
-    """Write ``cases/<id>/`` (result, row.json, traceback) under a staging name, then rename it.
+    """Write ``cases/<id>/`` (result files, row.json, traceback, manifest) in one commit.
     With ``t0`` (a perf_counter start), ``row["time_s"]`` is set to the time until the result is saved."""
-    cases = out / "cases"
-    cases.mkdir(parents=True, exist_ok=True)
-    stage = cases / f".stage-{cid}-{os.getpid()}-{threading.get_ident()}"
-    try:
+    # No fsync per case: the commit makes a killed sweep safe, an fsync costs as much as a tenth
+    # of a fast case, and after a power loss a torn file fails the manifest's checksum.
+    with folders.staged(out / "cases" / cid, "case", owned=True, what="sweep case") as stage:
         if result is not None:
-            result.save(stage)
-        else:
-            stage.mkdir()
+            result.write_files(stage, vtu=result.scene.get("output", {}).get("vtu", True))
         if tb:
             (stage / "traceback.txt").write_text(tb)
         if t0 is not None:
             row["time_s"] = time.perf_counter() - t0
-        # No fsync per case: the renames make a killed sweep safe, and an fsync costs as much as
-        # a tenth of a fast case. After a power loss a torn row.json reads as "not done".
         (stage / "row.json").write_text(json.dumps(row, indent=1, default=json_default) + "\n")
-        commit_folder(stage, cases / cid)  # a retried case replaces its old folder
-    except BaseException:
-        shutil.rmtree(stage, ignore_errors=True)
-        raise
 
 
 def _write_atomic(path: Path, text: str):
@@ -384,9 +375,7 @@ class SweepFolder:
             f.close()
             raise ParameterError(f"--out {str(self.out)!r}: another sweep is running in this folder") from None
         self._lock_file = f
-        for pattern in (".stage-*", "..stage-*", ".old-*"):  # left by a killed run: never committed
-            for stale in self.cases_dir.glob(pattern):
-                shutil.rmtree(stale, ignore_errors=True)
+        folders.remove_stale_stages(self.cases_dir)  # left by a killed run: never committed
 
     def unlock(self):
         if self._lock_file:

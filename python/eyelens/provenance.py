@@ -1,0 +1,35 @@
+"""What produced a result: eyelens and the libraries under it, the machine, the time.
+
+Recorded in every ``summary.json`` under ``provenance`` (see ``docs/outputs.md``), so that a
+number found in a folder years later can be traced to the code that computed it.
+"""
+from __future__ import annotations
+
+import datetime
+import functools
+import platform
+import sys
+from importlib import metadata
+
+
+@functools.lru_cache(maxsize=1)
+def _static() -> dict:
+    import numpy
+
+    from . import __version__, _core
+
+    build = dict(_core.build_info())
+    try:
+        gmsh = metadata.version("gmsh")  # without importing gmsh (tens of ms; a rigid eye never meshes)
+    except metadata.PackageNotFoundError:
+        gmsh = None
+    return {"eyelens": __version__, "git_commit": build.pop("git_commit"), "git_dirty": build.pop("git_dirty"),
+            **build, "gmsh": gmsh, "numpy": numpy.__version__, "python": platform.python_version(),
+            "platform": platform.platform(), "machine": platform.machine(),
+            "executable": sys.executable}
+
+
+def record() -> dict:
+    """The provenance of a result computed now (UTC time in ISO 8601)."""
+    now = datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
+    return {**_static(), "utc": now}
