@@ -133,7 +133,7 @@ void check_spline_resolution(const SurfaceMap& map, const CouplingOptions& opt) 
 
 }  // namespace
 
-CoupledSolution solve_coupled(EyeSolver& eye, const OcularSurface& h, const LensPosterior& g,
+CoupledSolution solve_coupled(const EyeSolver& eye, const OcularSurface& h, const LensPosterior& g,
                               const Thickness& tau, double E_lens, double sigma_lens,
                               const std::vector<double>& lens_grid, const LensOptions& lens_opt,
                               const CouplingOptions& opt, const CouplingProgress& progress) {

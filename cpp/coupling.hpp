@@ -62,10 +62,14 @@ struct CoupledSolution {
     double lens_seconds = 0, eye_seconds = 0, spline_seconds = 0;
 };
 
-// Progress callback: (iteration, du, dp); du, dp are NaN at n = 1.
+// Progress callback: (iteration, du, dp); du, dp are NaN at n = 1. Called on the thread that
+// runs solve_coupled.
 using CouplingProgress = std::function<void(int, double, double)>;
 
-CoupledSolution solve_coupled(EyeSolver& eye, const OcularSurface& h, const LensPosterior& g,
+// Only reads eye (const EyeSolver calls), so several threads may run it on one eye solver or on
+// views of it at other moduli (EyeSolver::at_modulus) at once.
+
+CoupledSolution solve_coupled(const EyeSolver& eye, const OcularSurface& h, const LensPosterior& g,
                               const Thickness& tau, double E_lens, double sigma_lens,
                               const std::vector<double>& lens_grid, const LensOptions& lens_opt,
                               const CouplingOptions& opt, const CouplingProgress& progress = {});

@@ -120,16 +120,9 @@ struct EyeSolver::Impl {
     std::vector<std::array<int, 3>> surface;  // Gamma_out edges oriented as in their triangle
     std::unordered_map<std::uint64_t, std::array<int, 2>> boundary;  // edge -> (triangle, local edge)
 
-    Eigen::SparseMatrix<double> K;     // unit-E matrix (homogeneous) or the field's matrix
-    bool homogeneous = true;
-    double E = 1;
-    Eigen::VectorXd E_qp;
-    Eigen::CholmodSupernodalLLT<Eigen::SparseMatrix<double>, Eigen::Lower> llt;
-    bool analyzed = false, factorized = false;
-    double t_assembly = 0, t_analyze = 0, t_factor = 0, t_solve = 0;
-
-    std::once_flag locator_once;
-    std::unique_ptr<PointLocator> loc;
+    // Built on first use by whichever thread asks first.
+    mutable std::once_flag locator_once;
+    mutable std::unique_ptr<PointLocator> loc;
 
     p2::Nodes nodes(int e) const {
         p2::Nodes X;
@@ -142,9 +135,28 @@ struct EyeSolver::Impl {
     void build_quadrature();
     void build_boundary();
     void build_dofs();
-    void assemble(const Eigen::VectorXd* field);
-    void factorize();
     std::array<int, 3> oriented_boundary_edge(const std::array<int, 3>& edge, const char* what) const;
+};
+
+struct EyeSolver::System {
+    Eigen::SparseMatrix<double> K;     // unit-E matrix (homogeneous) or the field's matrix
+    bool homogeneous = true;
+    Eigen::VectorXd E_qp;
+    double t_assembly = 0;
+    // The factorization, its lazy first computation and its timings: guarded by mutex, because
+    // Eigen's solve() hands CHOLMOD the one cholmod_common that llt owns, and CHOLMOD writes it
+    // (status, memory counters, workspace) on every call: it is not safe for concurrent calls.
+    std::mutex mutex;
+    Eigen::CholmodSupernodalLLT<Eigen::SparseMatrix<double>, Eigen::Lower> llt;
+    bool analyzed = false, factorized = false;
+    double t_analyze = 0, t_factor = 0;
+
+    void assemble(const Impl& geo, const Eigen::VectorXd* field);
+    void factorize();  // caller holds mutex
+    void factorize_once();
+    Eigen::VectorXd triangular_solves(const Eigen::VectorXd& f);
+    // The same matrix with no factorization (a solver about to change its own matrix).
+    std::shared_ptr<System> unfactorized_copy() const;
 };
 
 void EyeSolver::Impl::validate() {
@@ -261,30 +273,30 @@ void EyeSolver::Impl::build_dofs() {
 }
 
 // Element matrices summed into K; E at the quadrature points from field, or 1.
-void EyeSolver::Impl::assemble(const Eigen::VectorXd* field) {
+void EyeSolver::System::assemble(const Impl& geo, const Eigen::VectorXd* field) {
     const auto t0 = Clock::now();
-    const int M = static_cast<int>(mesh.triangles.size());
-    const int nq = static_cast<int>(ref.size());
-    const Mat4 D1 = elasticity_D(1.0, nu);
+    const int M = static_cast<int>(geo.mesh.triangles.size());
+    const int nq = static_cast<int>(geo.ref.size());
+    const Mat4 D1 = elasticity_D(1.0, geo.nu);
     const bool first = K.nonZeros() == 0;
     std::vector<Eigen::Triplet<double>> trip;
     if (first) trip.reserve(static_cast<size_t>(M) * 144);
     else std::fill(K.valuePtr(), K.valuePtr() + K.nonZeros(), 0.0);
     Mat12 Ke;
     for (int e = 0; e < M; ++e) {
-        const p2::Nodes X = nodes(e);
+        const p2::Nodes X = geo.nodes(e);
         Ke.setZero();
         for (int q = 0; q < nq; ++q) {
-            const p2::Mapped m = p2::map(X, ref[q]);
-            const B4x12 B = strain_matrix(ref[q], m);
+            const p2::Mapped m = p2::map(X, geo.ref[q]);
+            const B4x12 B = strain_matrix(geo.ref[q], m);
             const double Eq = field ? (*field)(static_cast<Eigen::Index>(e) * nq + q) : 1.0;
-            Ke.noalias() += (rule->w[q] * m.detJ * m.x(0) * Eq) * (B.transpose() * (D1 * B));
+            Ke.noalias() += (geo.rule->w[q] * m.detJ * m.x(0) * Eq) * (B.transpose() * (D1 * B));
         }
         for (int a = 0; a < 12; ++a) {
-            const int ga = free_index[dof(e, a)];
+            const int ga = geo.free_index[geo.dof(e, a)];
             if (ga < 0) continue;
             for (int b = 0; b < 12; ++b) {
-                const int gb = free_index[dof(e, b)];
+                const int gb = geo.free_index[geo.dof(e, b)];
                 if (gb < 0) continue;
                 if (first) trip.emplace_back(ga, gb, Ke(a, b));
                 else K.coeffRef(ga, gb) += Ke(a, b);
@@ -292,7 +304,7 @@ void EyeSolver::Impl::assemble(const Eigen::VectorXd* field) {
         }
     }
     if (first) {
-        const int n = static_cast<int>(free_dofs.size());
+        const int n = static_cast<int>(geo.free_dofs.size());
         K.resize(n, n);
         K.setFromTriplets(trip.begin(), trip.end());
         K.makeCompressed();
@@ -301,7 +313,7 @@ void EyeSolver::Impl::assemble(const Eigen::VectorXd* field) {
     t_assembly = seconds_since(t0);
 }
 
-void EyeSolver::Impl::factorize() {
+void EyeSolver::System::factorize() {
     const auto t0 = Clock::now();
     llt.cholmod().print = 0;  // CHOLMOD reports failures through info(), we throw below
     if (!analyzed) {
@@ -319,35 +331,83 @@ void EyeSolver::Impl::factorize() {
     t_factor = seconds_since(t1);
 }
 
-EyeSolver::EyeSolver(P2Mesh mesh, double nu, int quadrature_degree) : impl_(std::make_unique<Impl>()) {
-    if (!(nu >= 0 && nu < 0.5)) throw std::invalid_argument("nu = " + str(nu) + ": allowed range is [0, 0.5)");
-    impl_->mesh = std::move(mesh);
-    impl_->nu = nu;
-    impl_->rule = &triangle_rule(quadrature_degree);
-    impl_->validate();
-    impl_->build_quadrature();
-    impl_->build_boundary();
-    impl_->build_dofs();
-    impl_->assemble(nullptr);
+void EyeSolver::System::factorize_once() {
+    std::lock_guard<std::mutex> lock(mutex);
+    if (!factorized) factorize();
 }
 
+Eigen::VectorXd EyeSolver::System::triangular_solves(const Eigen::VectorXd& f) {
+    std::lock_guard<std::mutex> lock(mutex);
+    Eigen::VectorXd x = llt.solve(f);
+    if (llt.info() != Eigen::Success || !x.allFinite())
+        throw SolverFailure("solve", "solve: CHOLMOD triangular solves failed");
+    return x;
+}
+
+std::shared_ptr<EyeSolver::System> EyeSolver::System::unfactorized_copy() const {
+    auto s = std::make_shared<System>();
+    s->K = K;  // keeps the pattern, so a reassembly sums into it exactly as here
+    s->homogeneous = homogeneous;
+    s->E_qp = E_qp;
+    s->t_assembly = t_assembly;
+    return s;
+}
+
+EyeSolver::EyeSolver(P2Mesh mesh, double nu, int quadrature_degree) {
+    if (!(nu >= 0 && nu < 0.5)) throw std::invalid_argument("nu = " + str(nu) + ": allowed range is [0, 0.5)");
+    auto impl = std::make_shared<Impl>();
+    impl->mesh = std::move(mesh);
+    impl->nu = nu;
+    impl->rule = &triangle_rule(quadrature_degree);
+    impl->validate();
+    impl->build_quadrature();
+    impl->build_boundary();
+    impl->build_dofs();
+    sys_ = std::make_shared<System>();
+    sys_->assemble(*impl, nullptr);
+    impl_ = std::move(impl);
+}
+
+EyeSolver::EyeSolver(std::shared_ptr<const Impl> impl, std::shared_ptr<System> sys, double E)
+    : impl_(std::move(impl)), sys_(std::move(sys)), E_(E) {}
+
 EyeSolver::~EyeSolver() = default;
+
+namespace {
+void check_modulus(double E) {
+    if (!(std::isfinite(E) && E > 0)) throw std::invalid_argument("E = " + str(E) + ": must be finite and > 0");
+}
+}  // namespace
+
+std::unique_ptr<EyeSolver> EyeSolver::at_modulus(double E) const {
+    check_modulus(E);
+    if (!sys_->homogeneous) throw std::logic_error("at_modulus(): a modulus field is set");
+    return std::unique_ptr<EyeSolver>(new EyeSolver(impl_, sys_, E));
+}
+
+// use_count() is exact here: only this solver's own calls copy sys_ (at_modulus), and the
+// mutators that call this must not run concurrently with them.
+EyeSolver::System& EyeSolver::own_system() {
+    if (sys_.use_count() > 1) sys_ = sys_->unfactorized_copy();
+    return *sys_;
+}
 
 const Eigen::MatrixX2d& EyeSolver::quadrature_points() const { return impl_->qx; }
 const Eigen::VectorXd& EyeSolver::quadrature_weights() const { return impl_->qw; }
 int EyeSolver::points_per_element() const { return static_cast<int>(impl_->ref.size()); }
 int EyeSolver::quadrature_degree() const { return impl_->rule->degree; }
 double EyeSolver::nu() const { return impl_->nu; }
-bool EyeSolver::homogeneous() const { return impl_->homogeneous; }
+bool EyeSolver::homogeneous() const { return sys_->homogeneous; }
 
 void EyeSolver::set_modulus(double E) {
-    if (!(std::isfinite(E) && E > 0)) throw std::invalid_argument("E = " + str(E) + ": must be finite and > 0");
-    if (!impl_->homogeneous) {  // back from a field: the unit-E matrix is needed again
-        impl_->homogeneous = true;
-        impl_->E_qp.resize(0);
-        impl_->assemble(nullptr);
+    check_modulus(E);
+    if (!sys_->homogeneous) {  // back from a field: the unit-E matrix is needed again
+        System& sys = own_system();
+        sys.homogeneous = true;
+        sys.E_qp.resize(0);
+        sys.assemble(*impl_, nullptr);
     }
-    impl_->E = E;
+    E_ = E;
 }
 
 void EyeSolver::set_modulus_field(const Eigen::VectorXd& E_qp) {
@@ -358,20 +418,22 @@ void EyeSolver::set_modulus_field(const Eigen::VectorXd& E_qp) {
         if (!(std::isfinite(E_qp(k)) && E_qp(k) > 0))
             throw std::invalid_argument("E_qp[" + std::to_string(k) + "] = " + str(E_qp(k)) +
                                         ": must be finite and > 0");
-    impl_->homogeneous = false;
-    impl_->E_qp = E_qp;
-    impl_->assemble(&impl_->E_qp);
-    impl_->factorize();
+    System& sys = own_system();
+    sys.homogeneous = false;
+    sys.E_qp = E_qp;
+    sys.assemble(*impl_, &sys.E_qp);
+    std::lock_guard<std::mutex> lock(sys.mutex);
+    sys.factorize();
 }
 
 double EyeSolver::modulus() const {
-    if (!impl_->homogeneous) throw std::logic_error("modulus(): a modulus field is set; use modulus_at_quadrature()");
-    return impl_->E;
+    if (!sys_->homogeneous) throw std::logic_error("modulus(): a modulus field is set; use modulus_at_quadrature()");
+    return E_;
 }
 
 Eigen::VectorXd EyeSolver::modulus_at_quadrature() const {
-    if (impl_->homogeneous) return Eigen::VectorXd::Constant(impl_->qx.rows(), impl_->E);
-    return impl_->E_qp;
+    if (sys_->homogeneous) return Eigen::VectorXd::Constant(impl_->qx.rows(), E_);
+    return sys_->E_qp;
 }
 
 Eigen::VectorXd EyeSolver::pressure_load(const std::vector<double>& r, const std::vector<double>& P,
@@ -443,24 +505,22 @@ Eigen::VectorXd EyeSolver::boundary_pressure_load(const std::vector<std::array<i
     return f;
 }
 
-Eigen::MatrixX2d EyeSolver::solve(const Eigen::VectorXd& load) {
+Eigen::MatrixX2d EyeSolver::solve(const Eigen::VectorXd& load) const {
     const Eigen::Index N = impl_->mesh.points.rows();
     if (load.size() != 2 * N)
         throw std::invalid_argument("load: has " + std::to_string(load.size()) + " entries, expected 2 N = " +
                                     std::to_string(2 * N));
     if (!load.allFinite()) throw std::invalid_argument("load: must be finite");
-    if (!impl_->factorized) impl_->factorize();
+    sys_->factorize_once();
     const auto t0 = Clock::now();
     const auto& fd = impl_->free_dofs;
     Eigen::VectorXd f(fd.size());
     for (size_t i = 0; i < fd.size(); ++i) f(i) = load(fd[i]);
-    Eigen::VectorXd x = impl_->llt.solve(f);
-    if (impl_->llt.info() != Eigen::Success || !x.allFinite())
-        throw SolverFailure("solve", "solve: CHOLMOD triangular solves failed");
-    if (impl_->homogeneous) x /= impl_->E;
+    Eigen::VectorXd x = sys_->triangular_solves(f);
+    if (sys_->homogeneous) x /= E_;
     Eigen::MatrixX2d u = Eigen::MatrixX2d::Zero(N, 2);
     for (size_t i = 0; i < fd.size(); ++i) u(fd[i] / 2, fd[i] % 2) = x(i);
-    impl_->t_solve = seconds_since(t0);
+    t_solve_ = seconds_since(t0);
     return u;
 }
 
@@ -498,8 +558,8 @@ Eigen::MatrixXd EyeSolver::interpolate_at_quadrature(const Eigen::MatrixXd& noda
 }
 
 Eigen::SparseMatrix<double> EyeSolver::assembled_matrix() const {
-    if (impl_->homogeneous) return impl_->E * impl_->K;
-    return impl_->K;
+    if (sys_->homogeneous) return E_ * sys_->K;
+    return sys_->K;
 }
 const std::vector<int>& EyeSolver::free_dofs() const { return impl_->free_dofs; }
 const P2Mesh& EyeSolver::mesh() const { return impl_->mesh; }
@@ -518,10 +578,16 @@ std::vector<int> EyeSolver::surface_nodes() const {
 }
 
 int EyeSolver::n_dofs() const { return static_cast<int>(impl_->free_dofs.size()); }
-double EyeSolver::assembly_seconds() const { return impl_->t_assembly; }
-double EyeSolver::analysis_seconds() const { return impl_->t_analyze; }
-double EyeSolver::factorization_seconds() const { return impl_->t_factor; }
-double EyeSolver::solve_seconds() const { return impl_->t_solve; }
+double EyeSolver::assembly_seconds() const { return sys_->t_assembly; }
+double EyeSolver::analysis_seconds() const {
+    std::lock_guard<std::mutex> lock(sys_->mutex);  // a first solve may be factorizing
+    return sys_->t_analyze;
+}
+double EyeSolver::factorization_seconds() const {
+    std::lock_guard<std::mutex> lock(sys_->mutex);
+    return sys_->t_factor;
+}
+double EyeSolver::solve_seconds() const { return t_solve_; }
 
 const PointLocator& EyeSolver::locator() const {
     std::call_once(impl_->locator_once, [&] { impl_->loc = std::make_unique<PointLocator>(impl_->mesh); });

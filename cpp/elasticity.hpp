@@ -8,6 +8,7 @@
 #include <Eigen/Core>
 #include <Eigen/Sparse>
 #include <array>
+#include <atomic>
 #include <memory>
 #include <vector>
 
@@ -30,6 +31,14 @@ Lame lame(double E, double nu);
 
 class PointLocator;
 
+// Threads: every const method may run concurrently with any const method, on one solver or on
+// solvers sharing a matrix through at_modulus(). solve() takes a lock per matrix around the
+// first factorization and the CHOLMOD triangular solves (CHOLMOD's cholmod_common, written by
+// every call, is not safe for concurrent calls), so concurrent solves on one factorization take
+// turns there and overlap everywhere else.
+// The mutators set_modulus and set_modulus_field must not run concurrently with any other call
+// on the same solver; they never change what another solver (a view of at_modulus, or the
+// solver it came from) computes.
 class EyeSolver {
 public:
     // quadrature_degree: 4, 5, 6 or 8 (triangle rule, all points inside the elements). Degree
@@ -39,6 +48,12 @@ public:
     ~EyeSolver();
     EyeSolver(const EyeSolver&) = delete;
     EyeSolver& operator=(const EyeSolver&) = delete;
+
+    // This homogeneous eye at modulus E, sharing the mesh, the unit-E matrix and its
+    // factorization (no copy, no refactorization): a per-call modulus for concurrent solves,
+    // where set_modulus on a shared solver would change the other threads' modulus. Throws
+    // std::logic_error if a modulus field is set.
+    std::unique_ptr<EyeSolver> at_modulus(double E) const;
 
     // Quadrature points (r, z), element by element, where a modulus field is sampled.
     const Eigen::MatrixX2d& quadrature_points() const;
@@ -70,7 +85,7 @@ public:
                                            double r_cut) const;
     // Nodal displacements (u_r, u_z), one row per mesh node, for a load over all 2N dofs (the
     // entries of Dirichlet dofs are ignored). Factorizes on first use.
-    Eigen::MatrixX2d solve(const Eigen::VectorXd& load);
+    Eigen::MatrixX2d solve(const Eigen::VectorXd& load) const;
 
     // Strains (eps_rr, eps_zz, eps_tt = u_r/r, gamma_rz = 2 eps_rz) and the values of a nodal
     // field (one column per component), at every quadrature point.
@@ -88,12 +103,19 @@ public:
     double assembly_seconds() const;
     double analysis_seconds() const;         // fill-reducing ordering + symbolic factorization (once)
     double factorization_seconds() const;    // last numeric factorization
-    double solve_seconds() const;            // last call of solve()
+    double solve_seconds() const;            // last call of solve() on this solver
     const PointLocator& locator() const;     // built on first use
 
 private:
-    struct Impl;
-    std::unique_ptr<Impl> impl_;
+    struct Impl;    // what the mesh, nu and the rule fix: immutable after construction, shared
+    struct System;  // the matrix on the free dofs and its factorization, shared until changed
+    EyeSolver(std::shared_ptr<const Impl> impl, std::shared_ptr<System> sys, double E);
+    System& own_system();  // copy-on-write: the System to change, shared with no other solver
+
+    std::shared_ptr<const Impl> impl_;
+    std::shared_ptr<System> sys_;
+    double E_ = 1;  // homogeneous modulus of this solver (the matrix is that of E = 1)
+    mutable std::atomic<double> t_solve_{0};
 };
 
 }  // namespace eyelens

@@ -59,7 +59,7 @@ void bind_coupling(py::module_& m) {
 
     m.def(
         "solve_coupled",
-        [](EyeSolver& eye, const OcularSurface& h, const LensPosterior& g, const Thickness& tau,
+        [](const EyeSolver& eye, const OcularSurface& h, const LensPosterior& g, const Thickness& tau,
            double E_lens, double sigma_lens, const std::vector<double>& grid, const LensOptions& lens_opt,
            const CouplingOptions& opt, py::object progress) {
             CouplingProgress cb;

@@ -77,6 +77,8 @@ void bind_eye(py::module_& m) {
 
     py::class_<EyeSolver>(m, "EyeSolver", "Axisymmetric P2 linear elasticity, r-weighted with hoop terms")
         .def(py::init<P2Mesh, double, int>(), py::arg("mesh"), py::arg("nu"), py::arg("quadrature_degree") = 6)
+        .def("at_modulus", &EyeSolver::at_modulus, py::arg("E"),
+             "this homogeneous eye at modulus E, sharing its matrix and factorization")
         .def("quadrature_points", &EyeSolver::quadrature_points, "(nq, 2) points (r, z), element by element")
         .def("quadrature_weights", &EyeSolver::quadrature_weights, "w detJ r: sum_q w_q f_q ~ int f r dr dz")
         .def_property_readonly("points_per_element", &EyeSolver::points_per_element)

@@ -11,6 +11,7 @@
 #include <cmath>
 #include <stdexcept>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "coupling.hpp"
@@ -112,6 +113,29 @@ TEST_F(Coupling, StiffLensConvergesWithAndersonAndFailsClearlyWithout) {
     // The history has one entry per iteration (from n = 2 for the changes).
     EXPECT_EQ(acc.history.du.size(), static_cast<size_t>(acc.iterations - 1));
     EXPECT_EQ(acc.history.omega.size(), static_cast<size_t>(acc.iterations));
+}
+
+TEST_F(Coupling, ConcurrentRunsOnViewsOfOneEyeEqualSerialRuns) {
+    const double moduli[] = {0.2, 2.0, 0.2, 2.0};
+    CouplingOptions opt;
+    opt.eps = 1e-8;
+    std::vector<CoupledSolution> serial;
+    for (double E : moduli) serial.push_back(solve_coupled(*eye.at_modulus(E), h, g, tau, 0.1, 0.49, s, lens_opt, opt));
+    std::vector<CoupledSolution> got(4);
+    std::vector<std::thread> threads;
+    for (int t = 0; t < 4; ++t)
+        threads.emplace_back([&, t] {
+            const auto view = eye.at_modulus(moduli[t]);
+            got[t] = solve_coupled(*view, h, g, tau, 0.1, 0.49, s, lens_opt, opt);
+        });
+    for (auto& th : threads) th.join();
+    for (int t = 0; t < 4; ++t) {
+        ASSERT_TRUE(got[t].converged) << got[t].stop_reason;
+        EXPECT_TRUE(got[t].u == serial[t].u) << "thread " << t;
+        EXPECT_EQ(got[t].lens.p, serial[t].lens.p) << "thread " << t;
+        EXPECT_EQ(got[t].iterations, serial[t].iterations);
+    }
+    EXPECT_FALSE(got[0].u == got[1].u);  // the moduli differ, so must the answers
 }
 
 TEST_F(Coupling, IterationLimitReportsTheResidualHistory) {

@@ -6,6 +6,8 @@
 #include <cmath>
 #include <functional>
 #include <random>
+#include <thread>
+#include <vector>
 
 #include "elasticity.hpp"
 #include "errors.hpp"
@@ -174,6 +176,52 @@ TEST(EyeSolver, ConstantModulusFieldEqualsHomogeneous) {
     EXPECT_LT(max_abs(uh - uf), 1e-12 * max_abs(uh));  // two factorizations: round-off only
     eye.set_modulus(0.3);                               // back to the unit matrix
     EXPECT_LT(max_abs(uh - eye.solve(f)), 1e-12 * max_abs(uh));
+}
+
+TEST(EyeSolver, AtModulusSharesTheFactorizationAndKeepsItsOwnModulus) {
+    EyeSolver eye(square_mesh(4, curved), 0.45);
+    const Eigen::VectorXd f = eye.pressure_load({0.0, 0.4, 1.0}, {1e-5, -2e-5, 3e-5}, 0.77);
+    eye.set_modulus(2.0);
+    const Eigen::MatrixX2d u2 = eye.solve(f);
+    const auto view = eye.at_modulus(2.0);
+    eye.set_modulus(0.5);  // the parent's modulus is its own
+    EXPECT_EQ(view->modulus(), 2.0);
+    EXPECT_TRUE(view->solve(f) == u2);  // bit for bit: the same factor, the same division
+    EXPECT_TRUE(view->modulus_at_quadrature().isConstant(2.0));
+    const Eigen::MatrixXd K2(view->assembled_matrix()), K05(eye.assembled_matrix());
+    EXPECT_TRUE(K2 == 4 * K05);
+    // A field on the parent gives it its own matrix; the view still solves at 2.0.
+    eye.set_modulus_field(Eigen::VectorXd::Constant(eye.quadrature_points().rows(), 0.3));
+    EXPECT_TRUE(view->homogeneous());
+    EXPECT_TRUE(view->solve(f) == u2);
+    EXPECT_THROW(eye.at_modulus(1.0), std::logic_error);
+    EXPECT_THROW(view->at_modulus(0.0), std::invalid_argument);
+    // And a view of a view changes nothing either.
+    EXPECT_TRUE(view->at_modulus(4.0)->solve(f) == 0.5 * u2);
+}
+
+TEST(EyeSolver, ConcurrentSolvesOnOneFactorizationEqualSerialOnes) {
+    EyeSolver eye(square_mesh(6, curved), 0.45);
+    const double moduli[] = {0.2, 2.0, 0.7, 5.0};
+    std::vector<Eigen::VectorXd> loads;
+    for (int k = 0; k < 8; ++k) loads.push_back(eye.pressure_load({0.0, 0.5}, {1e-5 * (k + 1), -1e-5}, 0.3 + 0.08 * k));
+    std::vector<std::unique_ptr<EyeSolver>> views;
+    for (double E : moduli) views.push_back(eye.at_modulus(E));
+    // The threads start before anything is factorized: the first solves race to factorize.
+    std::vector<std::vector<Eigen::MatrixX2d>> got(views.size());
+    std::vector<std::thread> threads;
+    for (size_t t = 0; t < views.size(); ++t)
+        threads.emplace_back([&, t] {
+            for (int rep = 0; rep < 20; ++rep)
+                for (const auto& f : loads) got[t].push_back(views[t]->solve(f));
+        });
+    for (auto& th : threads) th.join();
+    for (size_t t = 0; t < views.size(); ++t) {
+        EyeSolver serial(square_mesh(6, curved), 0.45);
+        serial.set_modulus(moduli[t]);
+        for (size_t k = 0; k < got[t].size(); ++k)
+            ASSERT_TRUE(got[t][k] == serial.solve(loads[k % loads.size()])) << "thread " << t << ", solve " << k;
+    }
 }
 
 // n ds = dr along Gamma_out z = h(r) (n_z ds = dr/dt dt for any parametrization), so the
