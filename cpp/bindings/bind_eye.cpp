@@ -1,5 +1,7 @@
 // Bindings of the axisymmetric eye: P2Mesh, EyeSolver, stress recovery and point evaluation.
-// Only conversions and shape checks live here.
+// Only conversions and shape checks live here. Calls that run long in C++ release the GIL (after
+// their arguments are converted), so Python threads overlap there; EyeSolver's header says which
+// calls may run concurrently.
 #include <pybind11/eigen.h>
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
@@ -76,7 +78,8 @@ void bind_eye(py::module_& m) {
         .def_property_readonly("n_triangles", [](const P2Mesh& s) { return s.triangles.size(); });
 
     py::class_<EyeSolver>(m, "EyeSolver", "Axisymmetric P2 linear elasticity, r-weighted with hoop terms")
-        .def(py::init<P2Mesh, double, int>(), py::arg("mesh"), py::arg("nu"), py::arg("quadrature_degree") = 6)
+        .def(py::init<P2Mesh, double, int>(), py::arg("mesh"), py::arg("nu"), py::arg("quadrature_degree") = 6,
+             py::call_guard<py::gil_scoped_release>())
         .def("at_modulus", &EyeSolver::at_modulus, py::arg("E"),
              "this homogeneous eye at modulus E, sharing its matrix and factorization")
         .def("quadrature_points", &EyeSolver::quadrature_points, "(nq, 2) points (r, z), element by element")
@@ -89,14 +92,17 @@ void bind_eye(py::module_& m) {
         .def("set_modulus_field", &EyeSolver::set_modulus_field, py::arg("E_qp"),
              py::call_guard<py::gil_scoped_release>())
         .def("modulus_at_quadrature", &EyeSolver::modulus_at_quadrature)
-        .def("pressure_load", &EyeSolver::pressure_load, py::arg("r"), py::arg("P"), py::arg("r_cut"))
+        .def("pressure_load", &EyeSolver::pressure_load, py::arg("r"), py::arg("P"), py::arg("r_cut"),
+             py::call_guard<py::gil_scoped_release>())
         .def("boundary_pressure_load",
              [](const EyeSolver& s, const IntArr& edges, const std::vector<double>& r, const std::vector<double>& P,
                 double r_cut) { return s.boundary_pressure_load(rows_of<3>(edges, "edges"), r, P, r_cut); },
              py::arg("edges"), py::arg("r"), py::arg("P"), py::arg("r_cut"))
         .def("solve", &EyeSolver::solve, py::arg("load"), py::call_guard<py::gil_scoped_release>())
-        .def("strains_at_quadrature", &EyeSolver::strains_at_quadrature, py::arg("u"))
-        .def("interpolate_at_quadrature", &EyeSolver::interpolate_at_quadrature, py::arg("nodal"))
+        .def("strains_at_quadrature", &EyeSolver::strains_at_quadrature, py::arg("u"),
+             py::call_guard<py::gil_scoped_release>())
+        .def("interpolate_at_quadrature", &EyeSolver::interpolate_at_quadrature, py::arg("nodal"),
+             py::call_guard<py::gil_scoped_release>())
         .def("assembled_matrix",
              [](const EyeSolver& s) {
                  Eigen::SparseMatrix<double> K = s.assembled_matrix();
@@ -121,17 +127,25 @@ void bind_eye(py::module_& m) {
 
     m.def("lame", [](double E, double nu) { const Lame l = lame(E, nu); return py::make_tuple(l.lambda, l.mu); },
           py::arg("E"), py::arg("nu"));
-    m.def("stress_at_quadrature", &stress_at_quadrature, py::arg("eye"), py::arg("u"));
+    m.def("stress_at_quadrature", &stress_at_quadrature, py::arg("eye"), py::arg("u"),
+          py::call_guard<py::gil_scoped_release>());
     m.def("recover_stresses", &recover_stresses, py::arg("eye"), py::arg("u"),
-          "nodal (S_rr, S_zz, S_tt, S_rz) by r-weighted L2 projection onto continuous P1");
+          "nodal (S_rr, S_zz, S_tt, S_rz) by r-weighted L2 projection onto continuous P1",
+          py::call_guard<py::gil_scoped_release>());
     m.def("evaluate_at_points",
           [](const EyeSolver& eye, const Eigen::MatrixXd& nodal, const DblArr& points, double tol) {
-              return evaluate_at_points(eye, nodal, points_of(points, "points"), tol);
+              const Eigen::MatrixX2d x = points_of(points, "points");  // reads the numpy array: GIL held
+              py::gil_scoped_release nogil;
+              return evaluate_at_points(eye, nodal, x, tol);
           },
           py::arg("eye"), py::arg("nodal"), py::arg("points"), py::arg("tol") = 1e-6);
     m.def("stress_at_points",
           [](const EyeSolver& eye, const Eigen::MatrixX2d& u, const DblArr& points, const Eigen::VectorXd& E_points,
-             double tol) { return stress_at_points(eye, u, points_of(points, "points"), E_points, tol); },
+             double tol) {
+              const Eigen::MatrixX2d x = points_of(points, "points");
+              py::gil_scoped_release nogil;
+              return stress_at_points(eye, u, x, E_points, tol);
+          },
           py::arg("eye"), py::arg("u"), py::arg("points"), py::arg("E_points") = Eigen::VectorXd(),
           py::arg("tol") = 1e-6);
     m.def("von_mises", &von_mises, py::arg("S"));
