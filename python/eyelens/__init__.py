@@ -14,7 +14,11 @@ from .scene import Scene  # noqa: E402
 
 
 def solve(scene=None, *, progress=None):
-    """Solve a scene; see :func:`eyelens.pipeline.solve`."""
+    """Solve a scene; see :func:`eyelens.pipeline.solve`.
+
+    Safe to call from several threads at once: each result is the one a serial call gives, bit
+    for bit, and the threads overlap in the C++ core (which releases the GIL).
+    """
     from .pipeline import solve as _solve
 
     return _solve(scene, progress=progress)

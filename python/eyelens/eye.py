@@ -7,6 +7,7 @@ Units: lengths and displacements in cm, E, pressures and stresses in MPa.
 """
 from __future__ import annotations
 
+import copy
 from typing import Callable, Union
 
 import numpy as np
@@ -86,6 +87,11 @@ class Eye:
     E : Young's modulus E_eye [MPa]: a number (homogeneous; changing it later never
         refactorizes) or a callable ``E(r, z)`` on arrays, evaluated at the quadrature points.
     quadrature_degree : degree of the triangle rule, 4, 5, 6 or 8.
+
+    Threads: the read-only methods (``load``, ``solve``, ``surface_profile``, ``stresses``,
+    ``evaluate``, ``strip``) may run concurrently on one Eye and on its views from
+    :meth:`at_modulus`; :meth:`set_modulus` must not run concurrently with any other call on the
+    same Eye, and never changes its views (nor the Eye a view came from).
     """
 
     def __init__(self, mesh, nu: float = 0.49, E: Modulus = 0.2, quadrature_degree: int = 6):
@@ -121,6 +127,21 @@ class Eye:
         else:
             self.E = check_range("eye.E", E, 0.0, np.inf, lo_open=True, hi_open=True)
             self._solver.set_modulus(self.E)
+
+    def at_modulus(self, E: float) -> "Eye":
+        """This homogeneous eye at modulus E [MPa], sharing its matrix and factorization.
+
+        A cheap view (no copy, no refactorization) with its own modulus: threads that share a
+        factorized eye each take a view at their E instead of calling :meth:`set_modulus` on the
+        shared one, which would change the modulus under the other threads' solves.
+        """
+        if callable(self.E):
+            raise ParameterError("at_modulus: this eye has a modulus field; build an Eye per field")
+        E = check_range("eye.E", E, 0.0, np.inf, lo_open=True, hi_open=True)
+        view = copy.copy(self)
+        view._solver = self._solver.at_modulus(E)
+        view.E = E
+        return view
 
     @property
     def solver(self) -> "_core.EyeSolver":

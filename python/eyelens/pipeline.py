@@ -6,9 +6,11 @@
 """
 from __future__ import annotations
 
+import threading
 import time
+from collections import OrderedDict, namedtuple
+from concurrent.futures import Future
 from contextlib import contextmanager
-from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
@@ -69,6 +71,67 @@ def coupling_options(scene: Scene):
 
 
 # -- caches: a mesh and a factorization per content, reused by every scene that shares them --
+CacheInfo = namedtuple("CacheInfo", "hits misses maxsize currsize")
+
+
+class BuildOnceCache:
+    """A least-recently-used cache of values that are costly to build, shared by threads.
+
+    Unlike ``functools.lru_cache``, which lets two threads build the same key at once, the first
+    caller of a key builds it and later callers of that key wait for its value; different keys
+    build concurrently. A build that raises caches nothing: its waiters get the same exception
+    and the next caller builds anew.
+    """
+
+    def __init__(self, build, maxsize: int):
+        self._build, self._maxsize = build, maxsize
+        self._lock = threading.Lock()           # guards the fields below, never held while building
+        self._values = OrderedDict()            # key -> value, the most recently used last
+        self._pending = {}                      # key -> Future of the build under way
+        self._hits = self._misses = 0
+
+    def get(self, *key):
+        """(value, built): ``built`` is True when this call built the value."""
+        with self._lock:
+            if key in self._values:
+                self._values.move_to_end(key)
+                self._hits += 1
+                return self._values[key], False
+            pending = self._pending.get(key)
+            if pending is None:
+                self._pending[key] = mine = Future()
+        if pending is not None:
+            return pending.result(), False      # another thread builds it
+        try:
+            value = self._build(*key)
+        except BaseException as e:
+            with self._lock:
+                del self._pending[key]
+            mine.set_exception(e)
+            raise
+        with self._lock:
+            self._misses += 1
+            self._values[key] = value
+            if len(self._values) > self._maxsize:
+                self._values.popitem(last=False)
+            del self._pending[key]
+        mine.set_result(value)
+        return value, True
+
+    def __call__(self, *key):
+        return self.get(*key)[0]
+
+    def cache_info(self) -> CacheInfo:
+        with self._lock:
+            return CacheInfo(self._hits, self._misses, self._maxsize, len(self._values))
+
+    def cache_clear(self):
+        """Forget the built values (a build under way still stores its own)."""
+        with self._lock:
+            self._values.clear()
+            self._hits = self._misses = 0
+
+
 MESH_KEYS = ("mesh.size", "mesh.surface_size", "mesh.interior_size", "mesh.lens_zone", "mesh.growth",
              "mesh.curved")
 
@@ -83,18 +146,17 @@ def eye_model_key(scene: Scene) -> tuple:
     return mesh_key(scene) + (scene["eye.nu"], scene["mesh.quadrature_degree"], _modulus_key(scene))
 
 
-@lru_cache(maxsize=8)
-def _mesh(eye_shape, size, surface_size, interior_size, lens_zone, growth, curved):
+def _build_mesh(eye_shape, size, surface_size, interior_size, lens_zone, growth, curved):
     from .mesh import mesh_eye
 
     return mesh_eye(eye_shape, size=size, surface_size=surface_size, interior_size=interior_size,
                     lens_zone=lens_zone, growth=growth, curved=curved)
 
 
-@lru_cache(maxsize=8)
-def _eye_model(*key):
-    """The factorized eye. Homogeneous eyes share one unit-modulus factorization (modulus_key
-    is None); the heterogeneous field is part of the key."""
+def _build_eye_model(*key):
+    """The factorized eye, never changed once built (solves share it across threads).
+    Homogeneous eyes share one unit-modulus factorization (modulus_key is None), which each
+    solve views at its own modulus (Eye.at_modulus); the heterogeneous field is part of the key."""
     from .eye import Eye
 
     nu, quadrature_degree, modulus_key = key[-3:]
@@ -108,6 +170,10 @@ def _eye_model(*key):
     model = Eye(mesh, nu=nu, E=E, quadrature_degree=quadrature_degree)
     model.solve(np.zeros(2 * model.n_nodes))  # factorize now, so the timing is attributed here
     return model
+
+
+_mesh = BuildOnceCache(_build_mesh, maxsize=8)
+_eye_model = BuildOnceCache(_build_eye_model, maxsize=8)
 
 
 def _modulus_key(scene: Scene):
@@ -142,10 +208,17 @@ def surface_slopes(eye_shape, R, delta) -> dict:
 def solve(scene=None, *, progress=None) -> Result:
     """Solve a scene (a :class:`Scene`, a dict, a TOML path, or None for the baseline).
 
-    ``progress(n, du, dp)`` is called after every coupling iteration. Raises
+    ``progress(n, du, dp)`` is called after every coupling iteration, on the calling thread. Raises
     :class:`~eyelens.errors.SolverError` when the lens cannot conform to the eye at all;
     a coupling that stops without converging returns a result with ``converged = False``
     and ``stop_reason`` saying why.
+
+    Threads: any number of threads may call this at once, with any scenes; each result is the
+    one a serial call gives, bit for bit. The cached meshes and factorized eyes are built once
+    per key (concurrent callers of a key wait for it) and never changed afterwards: a
+    homogeneous eye's modulus is a per-call view of the unit-modulus factorization. The C++
+    stages release the GIL, so threads overlap there; solves on one factorization take turns
+    only in its triangular solves.
     """
     scene = as_scene(scene)
     st = Stages()
@@ -163,13 +236,12 @@ def solve(scene=None, *, progress=None) -> Result:
 
     with st("mesh"):
         mesh = _mesh(*mesh_key(scene))
-    misses = _eye_model.cache_info().misses
-    model = _eye_model(*eye_model_key(scene))
-    if _eye_model.cache_info().misses > misses:  # built now, not reused
+    model, built = _eye_model.get(*eye_model_key(scene))
+    if built:  # not reused
         st.t["assembly"] += model.timings["assembly"]
         st.t["factorization"] += model.timings["analysis"] + model.timings["factorization"]
     if not scene.heterogeneous:
-        model.set_modulus(scene["eye.E"])
+        model = model.at_modulus(scene["eye.E"])
 
     try:
         sol = _core.solve_coupled(model.solver, *args, lens_options(scene), coupling_options(scene), progress)
