@@ -279,19 +279,11 @@ def _case_scene(base: Scene, params: dict) -> Scene:
 
 
 # -- running one case (in a worker) -------------------------------------------------------------
-_SOLVE_LOCK = threading.Lock()
-
-
 def solve_case(scene: Scene):
-    """The default case function: :func:`eyelens.solve`.
-
-    The pipeline's cached eye models are shared by the threads of one process (the modulus is
-    set on the shared model before each solve), so threads take turns; processes are unaffected.
-    """
+    """The default case function: :func:`eyelens.solve` (safe in concurrent threads)."""
     from .pipeline import solve
 
-    with _SOLVE_LOCK:
-        return solve(scene)
+    return solve(scene)
 
 
 def flatten_summary(summary: dict) -> dict:
@@ -838,8 +830,8 @@ def executor_for(dask: str | None, workers: int | None):
     """What :func:`run_sweep` takes as ``executor``: None (local processes) or, with ``dask``,
     one lane per Dask worker. ``dask`` is a scheduler address, ``"local"`` (start a
     ``distributed.LocalCluster`` of ``workers`` single-threaded processes) or ``"local-threads"``
-    (a LocalCluster of threads in this process: no speed-up, the solves take turns; for
-    machines where processes cannot be started)."""
+    (a LocalCluster of threads in this process, for machines where processes cannot be started:
+    the solves overlap in the C++ core, which releases the GIL, but not in their Python parts)."""
     if not dask:
         yield None
         return
