@@ -38,7 +38,7 @@ def scene(case) -> dict:
 
 def numbers(result):
     """What must not depend on the thread: all but the timings."""
-    summary = {k: v for k, v in result.summary.items() if k not in ("wall_s", "stages_s")}
+    summary = {k: v for k, v in result.summary.items() if k not in ("wall_s", "stages_s", "provenance")}  # timings and the UTC time differ
     return summary, result.surface["u_n"], result.lens["p"], result.scene
 
 
