@@ -73,6 +73,16 @@ def test_bad_catalogues_name_the_entry(data, names):
         assert n in str(e.value)
 
 
+def test_the_catalogue_size_is_bounded_before_any_scene_is_built(monkeypatch):
+    lenses = {f"l{i}": {"E": 0.1 + 0.01 * i} for i in range(4)}
+    monkeypatch.setenv("EYELENS_MAX_CASES", "3")
+    with pytest.raises(ParameterError, match=r"catalogue: 4 cases \(one per lens\) exceed the limit of 3 \(EYELENS_MAX_CASES\)"):
+        fit_sweep(eye_scene("average"), catalogue_from_dict({"lenses": lenses}))
+    assert len(fit_sweep(eye_scene("average"), catalogue_from_dict({"lenses": lenses, "max_cases": 4})).cases) == 4
+    with pytest.raises(ParameterError, match=r"limit of 2 \(--max-cases\)"):
+        fit_sweep(eye_scene("average"), catalogue_from_dict({"lenses": lenses, "max_cases": 4}), max_cases=2)
+
+
 def test_weights():
     assert parse_weights("S_eff_max=2, p_edge=0") == {"S_eff_max": 2.0, "p_edge": 0.0}
     for bad, msg in (("S=1", "unknown criterion 'S'"), ("p_edge=-1", ">= 0"), ("p_edge", "NAME=WEIGHT"),

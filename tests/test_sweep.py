@@ -149,6 +149,45 @@ def test_bad_sweep_files_name_the_problem(tmp_path, text, names):
         assert n in str(e.value)
 
 
+@pytest.mark.parametrize("text, count", [
+    ('[grid]\n"lens.E" = {linspace = [0.1, 1, 1000000000]}\n', "1,000,000,000 cases"),
+    ('[grid]\n"lens.E" = {logspace = [0.1, 1, 400]}\n"lens.nu" = {linspace = [0.1, 0.4, 400]}\n'
+     '[zip]\n"lens.K" = [0.84, 0.9]\n"lens.z_lens" = [-0.3857, -0.3405]\n', "320,000 cases"),
+], ids=["linspace-1e9", "grid-x-zip"])
+def test_too_many_cases_are_refused_before_anything_is_built(tmp_path, text, count):
+    """Issue 12 §4: 1e6 cases ran 200 s into a MemoryError. The count comes from the axis
+    lengths alone: refused at once, with next to no memory."""
+    import tracemalloc
+
+    path = _write(tmp_path, text)
+    tracemalloc.start()
+    t0 = time.perf_counter()
+    with pytest.raises(ParameterError) as e:
+        load_sweep(path)
+    elapsed, peak = time.perf_counter() - t0, tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    assert count in str(e.value) and "limit of 100,000" in str(e.value) and "EYELENS_MAX_CASES" in str(e.value)
+    assert elapsed < 1.0 and peak < 10e6  # not one case built (each is ~5 kB, 0.4 ms)
+
+
+def test_the_case_limit_from_the_file_the_environment_and_the_flag(tmp_path, monkeypatch):
+    six = '[grid]\n"lens.E" = [0.1, 0.2, 0.3]\n"lens.thickness.tau" = [80, 100]\n'
+    monkeypatch.setenv("EYELENS_MAX_CASES", "6")
+    assert len(load_sweep(_write(tmp_path, six)).cases) == 6  # at the limit: allowed
+    monkeypatch.setenv("EYELENS_MAX_CASES", "5")
+    with pytest.raises(ParameterError, match=r"6 cases \(lens.E: 3 x lens.thickness.tau: 2\) exceed the limit of 5 \(EYELENS_MAX_CASES\)"):
+        load_sweep(_write(tmp_path, six))
+    assert len(load_sweep(_write(tmp_path, "max_cases = 6\n" + six)).cases) == 6  # the file's own limit wins
+    with pytest.raises(ParameterError, match=r"limit of 4 \(--max-cases\)"):  # and the flag wins over both
+        load_sweep(_write(tmp_path, "max_cases = 6\n" + six), max_cases=4)
+    for bad in ("0", "many", "2.5"):
+        monkeypatch.setenv("EYELENS_MAX_CASES", bad)
+        with pytest.raises(ParameterError, match=f"EYELENS_MAX_CASES = '{bad}': expected a whole number >= 1"):
+            load_sweep(_write(tmp_path, six))
+    with pytest.raises(ParameterError, match="sweep max_cases = 'x': expected a whole number >= 1"):
+        load_sweep(_write(tmp_path, 'max_cases = "x"\n' + six))
+
+
 def test_plan_keeps_cache_groups_together():
     sw = Sweep.build({}, grid={"eye.shape": ["average", "flat_cornea", "steep_cornea"], "lens.E": [0.1, 0.2, 0.4, 0.8]})
     # A homogeneous eye's modulus and the lens do not change the factorization.

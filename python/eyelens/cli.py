@@ -160,7 +160,7 @@ def cmd_sweep(a):
         meta, rows = sw.load_output(target)
         _print_plots(plot_sweep(meta, rows, target))
         return 0
-    spec = sw.load_sweep(target, overrides=parse_set(a.set))
+    spec = sw.load_sweep(target, overrides=parse_set(a.set), max_cases=a.max_cases)
     out = Path(a.out or Path("out/sweeps") / target.stem)
     print(f"eyelens sweep: {target} ({len(spec.cases)} cases) -> {out}", file=sys.stderr)
     with sw.executor_for(a.dask, a.workers) as ex:
@@ -183,7 +183,7 @@ def cmd_fit(a):
     print(f"eyelens fit: {a.lenses} on eye {a.eye} -> {a.out}", file=sys.stderr)
     with sw.executor_for(a.dask, a.workers) as ex:
         rep = fit.fit(a.eye, a.lenses, a.out, weights=a.weights, overrides=parse_set(a.set),
-                      executor=ex, workers=a.workers)
+                      executor=ex, workers=a.workers, max_cases=a.max_cases)
     for i, r in enumerate(rep.ranked, 1):
         print(f"  {i:2d}. {r.name:<24s} score {r.score:.3f}")
     print(f"wrote {rep.report}")
@@ -239,6 +239,7 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("--plot", action="store_true", help="draw sweep_<key>.png for each swept key")
     w.add_argument("--retry-failed", action="store_true", help="rerun cases recorded as failed")
     w.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a key of the base scene")
+    _resume_args(w)
     w.set_defaults(func=cmd_sweep)
 
     f = sub.add_parser("fit", help="rank a catalogue of lenses on one eye and write a report",
@@ -251,6 +252,7 @@ def build_parser() -> argparse.ArgumentParser:
     _parallel_args(f)
     f.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a key of the eye scene, "
                    "e.g. --set eye.model=rigid")
+    _resume_args(f)
     f.set_defaults(func=cmd_fit)
 
     s = sub.add_parser("scene", help="print the scene-key reference, or validate scene files")
@@ -266,6 +268,11 @@ def _overwrite_args(p, converged=False):
         p.add_argument("--replace-converged", action="store_true",
                        help="with --overwrite: let a result that did not converge replace a converged one "
                             "(else it is written to <out>.not-converged)")
+
+
+def _resume_args(p):
+    p.add_argument("--max-cases", type=int, metavar="N", help="allow up to N cases (default: max_cases "
+                   "in the file, else $EYELENS_MAX_CASES, else 100000)")
 
 
 def _parallel_args(p):

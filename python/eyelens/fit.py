@@ -40,7 +40,7 @@ from . import geometry
 from .errors import ParameterError
 from .files import read_toml
 from .scene import KEYS_BY_NAME, Scene, _flatten
-from .sweep import Case, Sweep, case_id, run_sweep, solve_case
+from .sweep import Case, Sweep, case_id, case_limit, check_case_count, run_sweep, solve_case
 
 UM = 1e4
 
@@ -67,6 +67,7 @@ DEFAULT_WEIGHTS = {k: 1.0 for k in CRITERIA}
 # VTU; the eye scene can still ask for them.
 FIT_OUTPUTS = {"output.strip": False, "output.vtu": False}
 LENS_EXTRA = ("label",)
+CATALOGUE_TOP_LEVEL = ("description", "weights", "lenses", "max_cases")
 
 
 @dataclass(frozen=True)
@@ -82,6 +83,7 @@ class Catalogue:
     weights: dict = field(default_factory=dict)
     description: str = ""
     source: str = ""
+    max_cases: int | None = None  # the catalogue's limit on its number of lenses (checked by fit_sweep)
 
 
 def load_catalogue(path) -> Catalogue:
@@ -90,9 +92,9 @@ def load_catalogue(path) -> Catalogue:
 
 
 def catalogue_from_dict(data: dict, source: str = "") -> Catalogue:
-    unknown = sorted(set(data) - {"description", "weights", "lenses"})
+    unknown = sorted(set(data) - set(CATALOGUE_TOP_LEVEL))
     if unknown:
-        raise ParameterError(f"catalogue: unknown entry {unknown[0]!r}; allowed: description, weights, lenses")
+        raise ParameterError(f"catalogue: unknown entry {unknown[0]!r}; allowed: {', '.join(CATALOGUE_TOP_LEVEL)}")
     lenses = data.get("lenses")
     if not isinstance(lenses, dict) or not lenses:
         raise ParameterError("catalogue: no lenses; add [lenses.NAME] tables")
@@ -108,7 +110,7 @@ def catalogue_from_dict(data: dict, source: str = "") -> Catalogue:
             keys[f"lens.{k}"] = v
         out.append(Candidate(name, str(entry.get("label", name)), keys))
     weights = parse_weights(data.get("weights", {}), where="catalogue [weights]")
-    return Catalogue(out, weights, str(data.get("description", "")), source)
+    return Catalogue(out, weights, str(data.get("description", "")), source, data.get("max_cases"))
 
 
 def parse_weights(spec, where: str = "--weights") -> dict:
@@ -145,9 +147,12 @@ def eye_scene(eye: str, overrides: dict | None = None) -> Scene:
     return s.replace(**overrides) if overrides else s
 
 
-def fit_sweep(eye: Scene, catalogue: Catalogue) -> Sweep:
+def fit_sweep(eye: Scene, catalogue: Catalogue, max_cases: int | None = None) -> Sweep:
     """One case per lens: the eye scene without its lens keys, plus the candidate's (and
-    :data:`FIT_OUTPUTS` unless the eye scene sets those keys)."""
+    :data:`FIT_OUTPUTS` unless the eye scene sets those keys). The number of lenses is checked
+    first against ``max_cases``, else the catalogue's, else :func:`~eyelens.sweep.case_limit`'s."""
+    check_case_count(len(catalogue.lenses), case_limit(("--max-cases", max_cases),
+                                                       ("catalogue max_cases", catalogue.max_cases)), "catalogue", "one per lens")
     given = _flatten(eye.to_dict(resolved=False))
     common = {**FIT_OUTPUTS, **{k: v for k, v in given.items() if not k.startswith("lens.")}}
     cases, seen = [], {}
@@ -233,13 +238,15 @@ class FitReport:
 
 
 def fit(eye: str | Scene, catalogue, out, *, weights=None, overrides: dict | None = None,
-        case_fn=None, executor=None, workers: int | None = None, progress: bool = True) -> FitReport:
+        case_fn=None, executor=None, workers: int | None = None, progress: bool = True,
+        max_cases: int | None = None) -> FitReport:
     """Run every lens of ``catalogue`` (a path or :class:`Catalogue`) on ``eye`` and write
-    ``report.md``, ``ranking.csv`` and the figures into ``out`` (beside the sweep's cases)."""
+    ``report.md``, ``ranking.csv`` and the figures into ``out`` (beside the sweep's cases).
+    ``max_cases``: the largest number of lenses (see :func:`fit_sweep`)."""
     cat = catalogue if isinstance(catalogue, Catalogue) else load_catalogue(catalogue)
     scene = eye if isinstance(eye, Scene) else eye_scene(eye, overrides)
     w = {**DEFAULT_WEIGHTS, **cat.weights, **(parse_weights(weights) if weights is not None else {})}
-    sweep = fit_sweep(scene, cat)
+    sweep = fit_sweep(scene, cat, max_cases)
     fn = functools.partial(fit_case, inner=case_fn) if case_fn else fit_case
     run = run_sweep(sweep, out, case_fn=fn, executor=executor, workers=workers, progress=progress)
     ranked, used, notes = rank(run.rows, w)

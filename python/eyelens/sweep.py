@@ -55,7 +55,7 @@ from .files import json_default, read_toml
 from .scene import KEYS_BY_NAME, Scene, _flatten
 
 RANGE_KINDS = ("linspace", "logspace")
-TOP_LEVEL = ("description", "base", "grid", "zip", "outputs")
+TOP_LEVEL = ("description", "base", "grid", "zip", "outputs", "max_cases")
 STATUSES = ("ok", "not_converged", "failed")
 TEXT_COLUMNS = ("id", "status", "error_type", "error", "stop_reason")  # never parsed as numbers
 LEAD_COLUMNS = ("index", "id")
@@ -123,20 +123,24 @@ class Sweep:
     @staticmethod
     def build(base: Scene | dict | None = None, grid: dict | None = None,
               zips: Sequence[dict] | dict | None = None, description: str = "",
-              outputs: Sequence[str] = (), source: str = "") -> "Sweep":
-        """Cases from a base scene, a grid ``{key: values}`` and zipped groups ``[{key: values}]``."""
+              outputs: Sequence[str] = (), source: str = "",
+              max_cases: int | tuple[int, str] | None = None) -> "Sweep":
+        """Cases from a base scene, a grid ``{key: values}`` and zipped groups ``[{key: values}]``.
+
+        The number of cases is checked against ``max_cases`` (None: see :func:`case_limit`; or a
+        ``(limit, where)`` pair from it) before any value list or case is built."""
         base = base if isinstance(base, Scene) else Scene(base or {})
-        grid = _axes("grid", grid or {})
         if isinstance(zips, dict):
             zips = [zips]
-        groups = [_zip_group(f"zip[{i}]" if len(zips) > 1 else "zip", z) for i, z in enumerate(zips or [])]
-        params = list(grid)
-        for g in groups:
-            params += list(g[0]) if g else []
+        grid = _axes("grid", grid or {})
+        groups = [_zip_axes(f"zip[{i}]" if len(zips) > 1 else "zip", z) for i, z in enumerate(zips or [])]
+        params = list(grid) + [k for g in groups for k in g]
         dup = sorted({k for k in params if params.count(k) > 1})
         if dup:
             raise ParameterError(f"sweep: key {dup[0]!r} is swept twice (in [grid] and [zip], or in two zip groups)")
-        factors = [[{k: v} for v in vals] for k, vals in grid.items()] + groups
+        limit = max_cases if isinstance(max_cases, tuple) else case_limit(("--max-cases", max_cases))
+        _check_count(grid, groups, limit)
+        factors = [[{k: v} for v in _values(*spec)] for k, spec in grid.items()] + [_zip_rows(g) for g in groups]
         cases, seen = [], {}
         for i, combo in enumerate(itertools.product(*factors) if factors else [()]):
             params_i = {k: v for part in combo for k, v in part.items()}
@@ -160,17 +164,20 @@ class Sweep:
                 "cases": [c.to_json() for c in self.cases]}
 
 
-def load_sweep(path, overrides: dict | None = None) -> Sweep:
-    """Read and validate a sweep file; ``overrides`` (dotted keys) are applied to the base scene."""
+def load_sweep(path, overrides: dict | None = None, max_cases: int | None = None) -> Sweep:
+    """Read and validate a sweep file; ``overrides`` (dotted keys) are applied to the base scene;
+    ``max_cases`` (``--max-cases``) overrides the file's ``max_cases`` (see :func:`case_limit`)."""
     p = Path(path)
     data = read_toml(p, "sweep file")
-    return sweep_from_dict(data, base_dir=p.parent, overrides=overrides, source=str(p))
+    return sweep_from_dict(data, base_dir=p.parent, overrides=overrides, source=str(p), max_cases=max_cases)
 
 
-def sweep_from_dict(data: dict, base_dir=".", overrides: dict | None = None, source: str = "") -> Sweep:
+def sweep_from_dict(data: dict, base_dir=".", overrides: dict | None = None, source: str = "",
+                    max_cases: int | None = None) -> Sweep:
     unknown = sorted(set(data) - set(TOP_LEVEL))
     if unknown:
         raise ParameterError(f"sweep file: unknown entry {unknown[0]!r}; allowed: {', '.join(TOP_LEVEL)}")
+    limit = case_limit(("--max-cases", max_cases), ("sweep max_cases", data.get("max_cases")))
     base = data.get("base", {})
     if isinstance(base, str):
         base_path = Path(base_dir) / base
@@ -191,7 +198,58 @@ def sweep_from_dict(data: dict, base_dir=".", overrides: dict | None = None, sou
     if not isinstance(outputs, list):
         raise ParameterError(f"sweep outputs = {outputs!r}: expected a list of summary names")
     desc = data.get("description", "")
-    return Sweep.build(base_scene, data.get("grid"), data.get("zip"), str(desc), outputs, source)
+    return Sweep.build(base_scene, data.get("grid"), data.get("zip"), str(desc), outputs, source, max_cases=limit)
+
+
+# -- how many cases ---------------------------------------------------------------------------
+# A case costs about 0.4 ms and 5 kB to build (its resolved scene; measured: 20,000 lens.E values
+# on the reference 2-core machine) before anything runs, and its row as much again once run.
+# 100,000 cases are then about 40 s and 1 GB, and an hour of computing at the best measured rate
+# (28 cases/s, docs/sweeps.md); a million died of MemoryError at 5.6 GB. Far more sweeps above
+# this are typos ({linspace = [0.1, 1, 1000000000]}) than plans, so more must be asked for.
+DEFAULT_MAX_CASES = 100_000
+MAX_CASES_ENV = "EYELENS_MAX_CASES"
+
+
+def case_limit(*given: tuple[str, object]) -> tuple[int, str]:
+    """(the largest number of cases allowed, where that limit comes from): the first of ``given``
+    ((where, value) pairs; None = not given) that is set, else $EYELENS_MAX_CASES, else
+    :data:`DEFAULT_MAX_CASES`."""
+    for where, v in given:
+        if v is not None:
+            return _positive_int(where, v), where
+    env = os.environ.get(MAX_CASES_ENV, "").strip()
+    if env:
+        try:
+            return _positive_int(MAX_CASES_ENV, int(env)), MAX_CASES_ENV
+        except ValueError:
+            raise ParameterError(f"{MAX_CASES_ENV} = {env!r}: expected a whole number >= 1") from None
+    return DEFAULT_MAX_CASES, "the default"
+
+
+def check_case_count(n: int, limit: tuple[int, str], what: str, detail: str = ""):
+    """Refuse ``n`` cases above ``limit`` (from :func:`case_limit`), naming both."""
+    top, source = limit
+    if n > top:
+        raise ParameterError(
+            f"{what}: {n:,} cases{f' ({detail})' if detail else ''} exceed the limit of {top:,} ({source}); "
+            f"to run them, raise it: max_cases = N in the file, --max-cases N or {MAX_CASES_ENV}=N")
+
+
+def _positive_int(where: str, v):
+    if v is None:
+        return None
+    if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+        raise ParameterError(f"{where} = {v!r}: expected a whole number >= 1")
+    return v
+
+
+def _check_count(grid: dict, groups: list[dict], limit: tuple[int, str]):
+    """The number of cases from the axis lengths alone (nothing is built yet)."""
+    factors = [(k, spec[2]) for k, spec in grid.items()]
+    factors += [(f"zip({', '.join(g)})", next(iter(g.values()))[2]) for g in groups]
+    n = math.prod(f for _, f in factors)
+    check_case_count(n, limit, "sweep", " x ".join(f"{k}: {f:,}" for k, f in factors))
 
 
 def _is_range(v) -> bool:
@@ -210,7 +268,8 @@ def _leaves(section: str, table: dict) -> dict:
     return out
 
 
-def _axes(section: str, table: dict) -> dict:
+def _axes(section: str, table: dict) -> dict[str, tuple]:
+    """``{key: (where, spec, length)}``: keys and specs checked, value lists not built."""
     if not isinstance(table, dict):
         raise ParameterError(f"sweep [{section}]: expected a table of scene keys")
     axes = {}
@@ -218,38 +277,52 @@ def _axes(section: str, table: dict) -> dict:
         where = f"{section}.{key}"
         if key not in KEYS_BY_NAME:
             raise ParameterError(f"sweep {where}: unknown scene key {key!r}; see docs/scene.md for the keys")
-        axes[key] = _values(where, v)
+        axes[key] = (where, v, _length(where, v))
     return axes
 
 
-def _zip_group(section: str, table: dict) -> list[dict]:
+def _zip_axes(section: str, table: dict) -> dict[str, tuple]:
     axes = _axes(section, table)
     if not axes:
         raise ParameterError(f"sweep [{section}]: empty; give at least one key")
-    lengths = {k: len(v) for k, v in axes.items()}
+    lengths = {k: spec[2] for k, spec in axes.items()}
     if len(set(lengths.values())) > 1:
         desc = ", ".join(f"{k} has {n}" for k, n in lengths.items())
         raise ParameterError(f"sweep [{section}]: zipped lists must have equal lengths ({desc})")
-    n = next(iter(lengths.values()))
-    return [{k: axes[k][i] for k in axes} for i in range(n)]
+    return axes
 
 
-def _values(where: str, v) -> list:
+def _zip_rows(axes: dict[str, tuple]) -> list[dict]:
+    values = {k: _values(*spec) for k, spec in axes.items()}
+    n = next(iter(axes.values()))[2]
+    return [{k: values[k][i] for k in values} for i in range(n)]
+
+
+def _length(where: str, v) -> int:
+    """How many values ``v`` (a list or a range) gives, without building them."""
     if _is_range(v):
         if len(v) != 1:
             raise ParameterError(f"sweep {where}: give one of {RANGE_KINDS}, not several")
         kind, spec = next(iter(v.items()))
-        return _range(f"{where}.{kind}", kind, spec)
+        return _range_spec(f"{where}.{kind}", kind, spec)[2]
     if isinstance(v, dict):
         raise ParameterError(f"sweep {where} = {v!r}: expected a list or {{linspace|logspace = [a, b, n]}}")
     if not isinstance(v, list):
         raise ParameterError(f"sweep {where} = {v!r}: expected a list of values or a range")
     if not v:
         raise ParameterError(f"sweep {where}: empty list; give at least one value")
+    return len(v)
+
+
+def _values(where: str, v, n: int) -> list:
+    """The values of an axis already checked by :func:`_length` (``n`` of them)."""
+    if _is_range(v):
+        kind, spec = next(iter(v.items()))
+        return _range(kind, *_range_spec(f"{where}.{kind}", kind, spec))
     return list(v)
 
 
-def _range(where: str, kind: str, spec) -> list[float]:
+def _range_spec(where: str, kind: str, spec) -> tuple[float, float, int]:
     if not isinstance(spec, list) or len(spec) != 3:
         raise ParameterError(f"sweep {where} = {spec!r}: expected [a, b, n]")
     a, b, n = spec
@@ -260,6 +333,10 @@ def _range(where: str, kind: str, spec) -> list[float]:
         raise ParameterError(f"sweep {where}: n = {n!r} must be an integer >= 1")
     if kind == "logspace" and (a <= 0 or b <= 0):
         raise ParameterError(f"sweep {where}: a = {a}, b = {b} must be > 0 (the endpoints, not exponents)")
+    return a, b, n
+
+
+def _range(kind: str, a: float, b: float, n: int) -> list[float]:
     if n == 1:
         return [float(a)]
     t = [i / (n - 1) for i in range(n)]
