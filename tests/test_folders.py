@@ -219,6 +219,25 @@ def test_stale_stages_of_dead_processes_are_removed_live_ones_kept(tmp_path, rig
         live.wait()
 
 
+def test_a_stage_of_a_dead_process_not_yet_reaped_is_removed(tmp_path):
+    """A sweep worker killed while committing leaves a staging folder and may stay a zombie (dead,
+    not yet reaped by its new parent) for a while; a zombie writes nothing, so its stage goes."""
+    zombie = subprocess.Popen([sys.executable, "-c", "pass"])
+    try:
+        deadline = time.time() + 10
+        while Path(f"/proc/{zombie.pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z":
+            assert time.time() < deadline
+            time.sleep(0.01)
+        stage = tmp_path / f".case.stage-{zombie.pid}-deadbeef"
+        stage.mkdir()
+        (stage / ".eyelens-stage").write_text("")
+        (stage / "result.npz").write_bytes(b"half")
+        folders.remove_stale_stages(tmp_path)
+        assert not stage.exists()
+    finally:
+        zombie.wait()
+
+
 def test_provenance_is_recorded_and_loaded(tmp_path, rigid):
     p = Result.load(rigid.save(tmp_path / "r")).provenance
     for k in ("eyelens", "git_commit", "sundials", "suitesparse", "cholmod", "eigen", "gmsh", "numpy",

@@ -181,6 +181,8 @@ def remove_stale_stages(parent: Path, name: str | None = None):
 
 
 def _alive(pid: int) -> bool:
+    """Whether process ``pid`` may still write: a zombie (dead, not yet reaped; a killed sweep's
+    workers wait so for their new parent) cannot."""
     if pid == os.getpid():
         return True
     try:
@@ -189,7 +191,11 @@ def _alive(pid: int) -> bool:
         return False
     except PermissionError:
         return True
-    return True
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().rsplit(")", 1)[1].split()[0] != "Z"  # the name in (...) may hold spaces
+    except (OSError, IndexError):  # no /proc (not Linux), or gone meanwhile
+        return True
 
 
 def commit(stage: Path, target: Path, kind: str, *, overwrite: bool = False, meta: dict | None = None,
