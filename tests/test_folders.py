@@ -240,10 +240,11 @@ def test_a_stage_of_a_dead_process_not_yet_reaped_is_removed(tmp_path):
 
 def test_provenance_is_recorded_and_loaded(tmp_path, rigid):
     p = Result.load(rigid.save(tmp_path / "r")).provenance
-    for k in ("eyelens", "git_commit", "sundials", "suitesparse", "cholmod", "eigen", "gmsh", "numpy",
+    for k in ("eyelens", "solver_revision", "git_commit", "sundials", "suitesparse", "cholmod", "eigen", "gmsh", "numpy",
               "python", "platform", "utc"):
         assert k in p, k
     assert p["eyelens"] == eyelens.__version__ and p["sundials"].count(".") == 2
+    assert p["solver_revision"] == eyelens.SOLVER_REVISION
     assert p["utc"].endswith("+00:00")
     assert json.loads((tmp_path / "r" / "summary.json").read_text())["provenance"] == p
 

@@ -8,6 +8,9 @@ Units at the Python boundary: lengths in cm, thickness tau in micrometres, modul
 pressures in MPa.
 """
 __version__ = "0.1.0"
+# Bump when a change moves numbers (a solver fix, a changed tolerance or formula) without a new
+# __version__: a resumed sweep recomputes the cases that another (version, revision) computed.
+SOLVER_REVISION = 1
 
 from .errors import EyelensError, ParameterError, SolverError  # noqa: E402
 from .scene import Scene  # noqa: E402

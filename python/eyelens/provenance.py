@@ -16,17 +16,25 @@ from importlib import metadata
 def _static() -> dict:
     import numpy
 
-    from . import __version__, _core
+    from . import _core
 
     build = dict(_core.build_info())
     try:
         gmsh = metadata.version("gmsh")  # without importing gmsh (tens of ms; a rigid eye never meshes)
     except metadata.PackageNotFoundError:
         gmsh = None
-    return {"eyelens": __version__, "git_commit": build.pop("git_commit"), "git_dirty": build.pop("git_dirty"),
+    return {**numbers_version(), "git_commit": build.pop("git_commit"), "git_dirty": build.pop("git_dirty"),
             **build, "gmsh": gmsh, "numpy": numpy.__version__, "python": platform.python_version(),
             "platform": platform.platform(), "machine": platform.machine(),
             "executable": sys.executable}
+
+
+def numbers_version() -> dict:
+    """What decides the numbers of a result: the eyelens version and its solver revision
+    (:data:`eyelens.SOLVER_REVISION`). A resumed sweep recomputes cases of another."""
+    from . import SOLVER_REVISION, __version__
+
+    return {"eyelens": __version__, "solver_revision": SOLVER_REVISION}
 
 
 def record() -> dict:
