@@ -162,11 +162,13 @@ def cmd_sweep(a):
         return 0
     spec = sw.load_sweep(target, overrides=parse_set(a.set), max_cases=a.max_cases)
     out = Path(a.out or Path("out/sweeps") / target.stem)
+    sw.check_out(out, spec, a.extend, a.restart)  # before the banner and a Dask cluster
     print(f"eyelens sweep: {target} ({len(spec.cases)} cases) -> {out}", file=sys.stderr)
     with sw.executor_for(a.dask, a.workers) as ex:
-        run = sw.run_sweep(spec, out, executor=ex, workers=a.workers, retry_failed=a.retry_failed)
-    print(f"{len(run.rows)} cases ({run.computed} computed now, {run.skipped} earlier): {run.failed} failed, "
-          f"{run.not_converged} not converged; table {out / 'table.csv'}")
+        run = sw.run_sweep(spec, out, executor=ex, workers=a.workers, retry_failed=a.retry_failed,
+                           **_resume(a))
+    print(f"{len(run.rows)} cases ({run.computed} computed now, {run.skipped} earlier, {run.damaged} found "
+          f"damaged): {run.failed} failed, {run.not_converged} not converged; table {out / 'table.csv'}")
     if a.plot:
         meta, rows = sw.load_output(out)
         _print_plots(plot_sweep(meta, rows, out))
@@ -180,10 +182,13 @@ def _print_plots(paths):
 def cmd_fit(a):
     from . import fit, sweep as sw
 
+    cat = fit.load_catalogue(a.lenses)
+    spec = fit.fit_sweep(fit.eye_scene(a.eye, parse_set(a.set)), cat, a.max_cases)
+    sw.check_out(a.out, spec, a.extend, a.restart)  # before the banner and a Dask cluster
     print(f"eyelens fit: {a.lenses} on eye {a.eye} -> {a.out}", file=sys.stderr)
     with sw.executor_for(a.dask, a.workers) as ex:
-        rep = fit.fit(a.eye, a.lenses, a.out, weights=a.weights, overrides=parse_set(a.set),
-                      executor=ex, workers=a.workers, max_cases=a.max_cases)
+        rep = fit.fit(a.eye, cat, a.out, weights=a.weights, overrides=parse_set(a.set),
+                      executor=ex, workers=a.workers, max_cases=a.max_cases, **_resume(a))
     for i, r in enumerate(rep.ranked, 1):
         print(f"  {i:2d}. {r.name:<24s} score {r.score:.3f}")
     print(f"wrote {rep.report}")
@@ -273,6 +278,17 @@ def _overwrite_args(p, converged=False):
 def _resume_args(p):
     p.add_argument("--max-cases", type=int, metavar="N", help="allow up to N cases (default: max_cases "
                    "in the file, else $EYELENS_MAX_CASES, else 100000)")
+    m = p.add_mutually_exclusive_group()
+    m.add_argument("--extend", action="store_true", help="--out holds another sweep: keep its cases that are "
+                   "in this one (re-indexed), compute the others")
+    m.add_argument("--restart", action="store_true", help="remove the case folders eyelens wrote in --out "
+                   "and compute every case again")
+    p.add_argument("--reuse-other-versions", action="store_true", help="keep cases computed by another "
+                   "eyelens version or solver revision (else they are computed again)")
+
+
+def _resume(a) -> dict:
+    return {"extend": a.extend, "restart": a.restart, "reuse_other_versions": a.reuse_other_versions}
 
 
 def _parallel_args(p):

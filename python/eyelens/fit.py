@@ -239,16 +239,19 @@ class FitReport:
 
 def fit(eye: str | Scene, catalogue, out, *, weights=None, overrides: dict | None = None,
         case_fn=None, executor=None, workers: int | None = None, progress: bool = True,
-        max_cases: int | None = None) -> FitReport:
+        max_cases: int | None = None, extend: bool = False, restart: bool = False,
+        reuse_other_versions: bool = False) -> FitReport:
     """Run every lens of ``catalogue`` (a path or :class:`Catalogue`) on ``eye`` and write
     ``report.md``, ``ranking.csv`` and the figures into ``out`` (beside the sweep's cases).
-    ``max_cases``: the largest number of lenses (see :func:`fit_sweep`)."""
+    ``max_cases``: the largest number of lenses (see :func:`fit_sweep`); ``extend``, ``restart``,
+    ``reuse_other_versions``: how to reuse ``out`` (see :func:`~eyelens.sweep.run_sweep`)."""
     cat = catalogue if isinstance(catalogue, Catalogue) else load_catalogue(catalogue)
     scene = eye if isinstance(eye, Scene) else eye_scene(eye, overrides)
     w = {**DEFAULT_WEIGHTS, **cat.weights, **(parse_weights(weights) if weights is not None else {})}
     sweep = fit_sweep(scene, cat, max_cases)
     fn = functools.partial(fit_case, inner=case_fn) if case_fn else fit_case
-    run = run_sweep(sweep, out, case_fn=fn, executor=executor, workers=workers, progress=progress)
+    run = run_sweep(sweep, out, case_fn=fn, executor=executor, workers=workers, progress=progress,
+                    extend=extend, restart=restart, reuse_other_versions=reuse_other_versions)
     ranked, used, notes = rank(run.rows, w)
     unranked = [r for r in run.rows if r.get("status") != "ok"]
     report = write_report(Path(out), eye if isinstance(eye, str) else "scene", scene, cat, sweep,

@@ -20,11 +20,13 @@ with the grid. Ranges: ``{linspace = [a, b, n]}`` (n evenly spaced values from a
 values themselves, not exponents as in numpy.logspace).
 
 Each case gets a stable id, a hash of its resolved scene, so a rerun recognises finished
-cases. The output folder holds ``sweep.json`` (the case list), one folder ``cases/<id>/`` per
+cases. The output folder holds ``sweep.json`` (the definition), one folder ``cases/<id>/`` per
 finished case (the result folder of :meth:`Result.save` plus ``row.json``; a failed case has
 ``row.json`` and ``traceback.txt`` only) and ``table.csv`` (``table.parquet`` too when pyarrow
-is importable). A case folder appears in one atomic rename, so a killed sweep never leaves a
-half-written case; ``row.json`` files are the truth and the table is regenerated from them.
+is importable). A case folder appears in one atomic commit, so a killed sweep never leaves a
+half-written case. On a rerun every case folder is verified (:mod:`eyelens.sweepfolder`): a
+damaged one, or one computed by another eyelens version or solver revision, is computed again;
+a folder of another sweep definition is refused unless asked to extend or restart it.
 """
 from __future__ import annotations
 
@@ -48,9 +50,11 @@ from typing import Callable, Sequence
 
 from .errors import EyelensError, ParameterError
 from .files import read_toml
+from .provenance import numbers_version
 from .scene import KEYS_BY_NAME, Scene, _flatten
 from .sweepfolder import (HEADLINE, LEAD_COLUMNS, STATUS_COLUMNS, STATUSES, TEXT_COLUMNS,  # noqa: F401
-                          SweepFolder, commit_case, flatten_summary, read_table, table_columns)
+                          Scan, SweepFolder, commit_case, definition_difference, flatten_summary, new_row,
+                          read_table, table_columns)
 
 RANGE_KINDS = ("linspace", "logspace")
 TOP_LEVEL = ("description", "base", "grid", "zip", "outputs", "max_cases")
@@ -366,7 +370,7 @@ def execute_case(case_fn: Callable, case: dict, out: str) -> dict:
     Errors of the case (any exception) are recorded in the row; the sweep goes on.
     """
     t0 = time.perf_counter()
-    row = {"index": case["index"], "id": case["id"], **case["params"]}
+    row = new_row(case)
     result, tb = None, None
     try:
         result = case_fn(Scene(case["scene"]))
@@ -508,6 +512,26 @@ class Progress:
                 self.stream.write("\n")
 
 
+class CheckProgress(Progress):
+    """Progress of reading the case folders of a resumed sweep, shown once it takes longer than
+    ``QUIET_S``: every file's checksum is verified, about 4 ms per case of 2.7 MB (scene defaults)
+    and 0.3 ms per rigid-eye case (measured: docs/sweeps.md)."""
+
+    QUIET_S = 2.0
+
+    def __init__(self, total: int, enabled: bool = True):
+        super().__init__(total, 0, enabled=enabled)
+        self._shown = False
+
+    def line(self) -> str:
+        return f"sweep: checking case folders: {self.done}/{self.total}, {_hms(time.perf_counter() - self.t0)} elapsed"
+
+    def draw(self, force: bool = False):
+        if self._shown or time.perf_counter() - self.t0 >= self.QUIET_S:
+            self._shown = True
+            super().draw(force)
+
+
 def _hms(s: float) -> str:
     s = int(round(s))
     return f"{s // 3600}:{s % 3600 // 60:02d}:{s % 60:02d}"
@@ -519,10 +543,12 @@ class SweepRun:
     """What :func:`run_sweep` did."""
 
     out: Path
-    rows: list[dict]
-    computed: int
-    skipped: int
+    rows: list[dict]  # the table's rows
+    computed: int  # cases run now
+    skipped: int  # cases done earlier and kept
     elapsed_s: float
+    damaged: int = 0  # case folders found damaged (and computed again)
+    other_versions: int = 0  # cases found computed by another eyelens version or solver revision
 
     @property
     def failed(self) -> int:
@@ -535,6 +561,7 @@ class SweepRun:
 
 def run_sweep(sweep: Sweep | Sequence[Case], out, *, case_fn: Callable | None = None,
               executor=None, workers: int | None = None, retry_failed: bool = False,
+              extend: bool = False, restart: bool = False, reuse_other_versions: bool = False,
               progress: bool = True, params: Sequence[str] | None = None,
               table_every_s: float = 0.5) -> SweepRun:
     """Run the cases that ``out`` does not have yet and write the table.
@@ -542,7 +569,8 @@ def run_sweep(sweep: Sweep | Sequence[Case], out, *, case_fn: Callable | None = 
     Parameters
     ----------
     sweep : a :class:`Sweep`, or a list of :class:`Case` (then ``params`` names the columns).
-    out : output folder (created; reused by reruns).
+    out : output folder: new, empty, or a folder of this sweep (reused by reruns). A folder of
+        another sweep definition is refused unless ``extend`` or ``restart``.
     case_fn : ``case_fn(scene) -> Result``, picklable (a module-level function); default
         :func:`solve_case`.
     executor : None (``workers`` local processes), ``"inline"`` (this process), a
@@ -550,43 +578,111 @@ def run_sweep(sweep: Sweep | Sequence[Case], out, *, case_fn: Callable | None = 
         :class:`Lane` (one queue per worker, cases sharing a mesh kept together).
     workers : local processes when ``executor`` is None (default: the number of cores).
     retry_failed : rerun cases recorded as failed (normally they count as done).
+    extend : ``out`` holds another sweep definition: keep its complete cases that are in this
+        one (re-indexed), compute the rest.
+    restart : remove the case folders eyelens wrote in ``out`` and compute every case.
+    reuse_other_versions : keep cases computed by another eyelens version or solver revision
+        (normally they are computed again).
+    progress : a progress line and notices on stderr.
     table_every_s : the table is regenerated at most this often while running, and at the end.
     """
-    if isinstance(sweep, Sweep):
-        cases, params = sweep.cases, sweep.params
-    else:
-        cases, params = list(sweep), list(params or [])
-        sweep = Sweep(Scene(), list(params), list(cases))
+    if extend and restart:
+        raise ParameterError("--extend and --restart: give one of them")
+    if not isinstance(sweep, Sweep):
+        sweep = Sweep(Scene(), list(params or []), list(sweep))
+    cases, params = sweep.cases, sweep.params
     case_fn = case_fn or solve_case
     _ignore_sigpipe()
     folder = SweepFolder(out)
     folder.lock()
     t0 = time.perf_counter()
     try:
-        folder.write_sweep(sweep)
-        rows = folder.rows(c.id for c in cases)
-        if retry_failed:
-            rows = {k: r for k, r in rows.items() if r.get("status") != "failed"}
-        pending = [c for c in cases if c.id not in rows]
-        bar = Progress(len(cases), len(rows), enabled=progress)
+        found = _adopt(folder, sweep, extend, restart, progress)
+        rows = found.rows
+        redo = _redo(found, retry_failed, reuse_other_versions, progress)
+        pending = [c for c in cases if c.id not in rows or c.id in redo]
+        bar = Progress(len(cases), len(cases) - len(pending), enabled=progress)
         computed = 0
         if pending:
             lanes, own = _lanes(executor, workers, len(pending))
             finished = False
             try:
-                computed = _drive(lanes, pending, case_fn, folder, rows, params, bar, table_every_s)
+                computed = _drive(lanes, pending, case_fn, folder, rows, bar, table_every_s,
+                                  lambda: folder.write_table(params, cases, rows))
                 finished = True
             finally:
                 if own:
                     _shutdown(lanes, abort=not finished)
                 if not finished:  # interrupted: leave the table current with what did finish
-                    folder.write_table(list(rows.values()), params)
+                    folder.write_table(params, cases, rows)
         bar.close()
-        ordered = [rows[c.id] for c in cases if c.id in rows]
-        folder.write_table(ordered, params, parquet=True)
-        return SweepRun(folder.out, ordered, computed, len(cases) - len(pending), time.perf_counter() - t0)
+        table = folder.write_table(params, cases, rows, parquet=True)
+        return SweepRun(folder.out, table, computed, len(cases) - len(pending), time.perf_counter() - t0,
+                        len(found.damaged), len(found.other_versions))
     finally:
         folder.unlock()
+
+
+def _say(msg: str):
+    print(f"sweep: {msg}", file=sys.stderr, flush=True)
+
+
+def _quiet(msg: str):
+    pass
+
+
+def check_out(out, sweep: Sweep | None = None, extend: bool = False, restart: bool = False) -> str | None:
+    """Refuse (ParameterError) an output folder that :func:`run_sweep` would refuse: not new, empty
+    or a sweep's; a folder of another definition than ``sweep`` unless ``extend`` or ``restart``.
+    Returns how the definitions differ (None: the same, or no sweep yet). Changes nothing."""
+    folder = out if isinstance(out, SweepFolder) else SweepFolder(out)
+    folder.check()
+    diff = definition_difference(folder.read_sweep(), sweep) if sweep is not None and folder.has_sweep() else None
+    if diff and not (extend or restart):
+        raise ParameterError(
+            f"--out {str(folder.out)!r} holds another sweep ({diff}): give --extend to keep its cases that "
+            "are in this one, --restart to compute everything again, or name another --out")
+    return diff
+
+
+def _adopt(folder: SweepFolder, sweep: Sweep, extend: bool, restart: bool, progress: bool) -> Scan:
+    """Take the (locked) folder for ``sweep``: refuse another definition unless extending or
+    restarting, read its cases, write the definition. Nothing is changed before a refusal."""
+    say = _say if progress else _quiet
+    diff = check_out(folder, sweep, extend, restart)
+    if restart:
+        say(f"--restart: case folders of earlier runs removed: {folder.remove_cases()}")
+    check = CheckProgress(len(sweep.cases), enabled=progress)
+    found = folder.scan(sweep.cases, reposition=extend, tick=lambda: check.update(True))
+    check.close()
+    if extend and diff:
+        say(f"--extend: earlier cases kept: {len(found.rows)} ({found.moved} moved to their new index), "
+            f"cases to compute: {len(sweep.cases) - len(found.rows)}")
+    folder.write_sweep(sweep)
+    return found
+
+
+def _redo(found: Scan, retry_failed: bool, reuse_other_versions: bool, progress: bool) -> set[str]:
+    """The complete cases to compute again; says why."""
+    say = _say if progress else _quiet
+    if found.damaged:
+        say(f"damaged case folders, computed again: {len(found.damaged)} "
+            f"(the first: {next(iter(found.damaged.values()))})")
+    redo = set()
+    if found.other_versions:
+        seen = ", ".join(sorted({_version_text(v) for v in found.other_versions.values()}))
+        what = ("kept (--reuse-other-versions)" if reuse_other_versions else
+                "computed again (--reuse-other-versions keeps them)")
+        say(f"cases computed by another eyelens: {len(found.other_versions)}, by {seen}, not by this "
+            f"{_version_text(numbers_version())}: {what}")
+        redo |= set() if reuse_other_versions else set(found.other_versions)
+    if retry_failed:
+        redo |= {cid for cid, r in found.rows.items() if r["status"] == "failed"}
+    return redo
+
+
+def _version_text(v: dict) -> str:
+    return f"eyelens {v.get('eyelens')} solver revision {v.get('solver_revision')}"
 
 
 def _ignore_sigpipe():
@@ -637,7 +733,7 @@ class WorkersDying(EyelensError):
     """Worker processes die before finishing any case (e.g. they cannot import __main__)."""
 
 
-def _drive(lanes, pending, case_fn, folder, rows, params, bar, table_every_s) -> int:
+def _drive(lanes, pending, case_fn, folder, rows, bar, table_every_s, write_table) -> int:
     """Feed the lanes, commit rows as futures finish, steal work for idle lanes."""
     for lane, q in zip(lanes, plan(pending, len(lanes))):
         lane.queue = q
@@ -694,7 +790,7 @@ def _drive(lanes, pending, case_fn, folder, rows, params, bar, table_every_s) ->
             computed += 1
             bar.update(row["status"] != "failed")
         if time.perf_counter() - last_table >= table_every_s:
-            folder.write_table(list(rows.values()), params)
+            write_table()
             last_table = time.perf_counter()
 
 
@@ -723,23 +819,20 @@ def _lane_broke(lane: Lane, futures: dict) -> Case:
 
 
 def _infrastructure_failure(case: Case, err: BaseException, folder: SweepFolder, kind: str | None = None) -> dict:
-    row = {"index": case.index, "id": case.id, **case.params, "status": "failed",
-           "error_type": kind or type(err).__name__, "error": str(err).splitlines()[0] if str(err) else "",
-           "time_s": None}
+    row = {**new_row(_task(case)), "status": "failed", "error_type": kind or type(err).__name__,
+           "error": str(err).splitlines()[0] if str(err) else "", "time_s": None}
     commit_case(folder.out, case.id, row, tb="".join(traceback.format_exception(err)))
     return row
 
 
 # -- reading an output folder -----------------------------------------------------------------
 def load_output(out) -> tuple[dict, list[dict]]:
-    """(sweep.json, rows of the finished cases in case order) of an output folder; rewrites the
-    table from the case folders, so it is current even after a crash."""
+    """(sweep.json, the table's rows: the complete case folders, in case order) of an output
+    folder; rewrites the table from them, so it is current even after a crash."""
     folder = SweepFolder(out)
     meta = folder.read_sweep()
-    found = folder.rows(c["id"] for c in meta["cases"])
-    rows = [found[c["id"]] for c in meta["cases"] if c["id"] in found]
-    folder.write_table(rows, meta["params"], parquet=True)
-    return meta, rows
+    cases = [Case(c["index"], c["id"], c["params"], {}) for c in meta["cases"]]
+    return meta, folder.write_table(meta["params"], cases, folder.scan(cases).rows, parquet=True)
 
 
 @contextmanager
