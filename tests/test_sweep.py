@@ -381,6 +381,15 @@ def test_an_out_that_is_not_a_sweep_output_is_refused_and_left_untouched(tmp_pat
     assert run_sweep(_sweep(n_E=2), only_lock, case_fn=fake_case, workers=0, progress=False).computed == 2
 
 
+def test_an_unusable_lock_file_is_one_line_not_a_traceback(tmp_path):
+    out = tmp_path / "o"
+    run_sweep(_sweep(n_E=2), out, case_fn=fake_case, workers=0, progress=False)
+    (out / ".lock").unlink()
+    (out / ".lock").mkdir()
+    with pytest.raises(ParameterError, match="cannot create it or its lock file .lock: Is a directory"):
+        run_sweep(_sweep(n_E=2), out, case_fn=fake_case, workers=0, progress=False)
+
+
 def test_cli_sweep_and_fit_refuse_a_users_folder(tmp_path):
     user = tmp_path / "mine"
     before = _user_folder(user)

@@ -191,8 +191,12 @@ class SweepFolder:
         """Check the folder, then take it: one sweep at a time (a second would compute the same
         cases twice). Removes what killed runs left: staging folders and temporary files."""
         self.check()
-        self.out.mkdir(parents=True, exist_ok=True)
-        f = open(self.out / LOCK, "a")
+        try:
+            self.out.mkdir(parents=True, exist_ok=True)
+            f = open(self.out / LOCK, "a")
+        except OSError as e:
+            raise ParameterError(f"--out {str(self.out)!r}: cannot create it or its lock file {LOCK}: "
+                                 f"{e.strerror or e}") from None
         try:
             fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
