@@ -159,6 +159,18 @@ def test_fit_writes_a_ranked_report(tmp_path):
     assert best.row["R_p_abs_max"] == pytest.approx(1.01 * s[np.argmax(np.abs(np.sin(4 * s)))], rel=1e-14)
 
 
+def test_a_changed_catalogue_is_refused_unless_extended(tmp_path):
+    lenses = {"soft": {"E": 0.1}, "mid": {"E": 0.3}, "stiff": {"E": 1.0}}
+    out = tmp_path / "fit"
+    fit("average", catalogue_from_dict({"lenses": lenses}), out, case_fn=fake_fit_case, workers=0, progress=False)
+    changed = catalogue_from_dict({"lenses": {**lenses, "mid": {"E": 0.4}}})
+    with pytest.raises(ParameterError, match=r"holds another sweep \(3 cases there, 3 here, 2 of them the same scene\)"):
+        fit("average", changed, out, case_fn=fake_fit_case, workers=0, progress=False)
+    rep = fit("average", changed, out, case_fn=fake_fit_case, workers=0, progress=False, extend=True)
+    assert [r.name for r in rep.ranked] == ["soft", "mid", "stiff"]
+    assert rep.ranked[1].row["S_eff_max"] == pytest.approx(2e-5 * 0.4, rel=1e-12)  # the new mid lens
+
+
 def _ranking(out: Path) -> dict[str, dict]:
     lines = (out / "ranking.csv").read_text().splitlines()
     head = lines[0].split(",")
