@@ -73,6 +73,16 @@ def test_bad_catalogues_name_the_entry(data, names):
         assert n in str(e.value)
 
 
+def test_the_catalogue_size_is_bounded_before_any_scene_is_built(monkeypatch):
+    lenses = {f"l{i}": {"E": 0.1 + 0.01 * i} for i in range(4)}
+    monkeypatch.setenv("EYELENS_MAX_CASES", "3")
+    with pytest.raises(ParameterError, match=r"catalogue: 4 cases \(one per lens\) exceed the limit of 3 \(EYELENS_MAX_CASES\)"):
+        fit_sweep(eye_scene("average"), catalogue_from_dict({"lenses": lenses}))
+    assert len(fit_sweep(eye_scene("average"), catalogue_from_dict({"lenses": lenses, "max_cases": 4})).cases) == 4
+    with pytest.raises(ParameterError, match=r"limit of 2 \(--max-cases\)"):
+        fit_sweep(eye_scene("average"), catalogue_from_dict({"lenses": lenses, "max_cases": 4}), max_cases=2)
+
+
 def test_weights():
     assert parse_weights("S_eff_max=2, p_edge=0") == {"S_eff_max": 2.0, "p_edge": 0.0}
     for bad, msg in (("S=1", "unknown criterion 'S'"), ("p_edge=-1", ">= 0"), ("p_edge", "NAME=WEIGHT"),
@@ -147,6 +157,18 @@ def test_fit_writes_a_ranked_report(tmp_path):
     # The peak |p| and where it acts come from the lens profile.
     s = np.linspace(0, 0.7, 50)
     assert best.row["R_p_abs_max"] == pytest.approx(1.01 * s[np.argmax(np.abs(np.sin(4 * s)))], rel=1e-14)
+
+
+def test_a_changed_catalogue_is_refused_unless_extended(tmp_path):
+    lenses = {"soft": {"E": 0.1}, "mid": {"E": 0.3}, "stiff": {"E": 1.0}}
+    out = tmp_path / "fit"
+    fit("average", catalogue_from_dict({"lenses": lenses}), out, case_fn=fake_fit_case, workers=0, progress=False)
+    changed = catalogue_from_dict({"lenses": {**lenses, "mid": {"E": 0.4}}})
+    with pytest.raises(ParameterError, match=r"holds another sweep \(3 cases there, 3 here, 2 of them the same scene\)"):
+        fit("average", changed, out, case_fn=fake_fit_case, workers=0, progress=False)
+    rep = fit("average", changed, out, case_fn=fake_fit_case, workers=0, progress=False, extend=True)
+    assert [r.name for r in rep.ranked] == ["soft", "mid", "stiff"]
+    assert rep.ranked[1].row["S_eff_max"] == pytest.approx(2e-5 * 0.4, rel=1e-12)  # the new mid lens
 
 
 def _ranking(out: Path) -> dict[str, dict]:

@@ -20,18 +20,17 @@ with the grid. Ranges: ``{linspace = [a, b, n]}`` (n evenly spaced values from a
 values themselves, not exponents as in numpy.logspace).
 
 Each case gets a stable id, a hash of its resolved scene, so a rerun recognises finished
-cases. The output folder holds ``sweep.json`` (the case list), one folder ``cases/<id>/`` per
+cases. The output folder holds ``sweep.json`` (the definition), one folder ``cases/<id>/`` per
 finished case (the result folder of :meth:`Result.save` plus ``row.json``; a failed case has
 ``row.json`` and ``traceback.txt`` only) and ``table.csv`` (``table.parquet`` too when pyarrow
-is importable). A case folder appears in one atomic rename, so a killed sweep never leaves a
-half-written case; ``row.json`` files are the truth and the table is regenerated from them.
+is importable). A case folder appears in one atomic commit, so a killed sweep never leaves a
+half-written case. On a rerun every case folder is verified (:mod:`eyelens.sweepfolder`): a
+damaged one, or one computed by another eyelens version or solver revision, is computed again;
+a folder of another sweep definition is refused unless asked to extend or restart it.
 """
 from __future__ import annotations
 
-import csv
-import fcntl
 import hashlib
-import io
 import itertools
 import json
 import math
@@ -47,24 +46,18 @@ from contextlib import contextmanager
 from concurrent.futures import FIRST_COMPLETED, BrokenExecutor, Executor, Future, ProcessPoolExecutor, wait
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable, Iterable, Sequence
+from typing import Callable, Sequence
 
 from .errors import EyelensError, ParameterError
-from . import folders
-from .files import json_default, read_toml
+from .files import read_toml
+from .provenance import numbers_version
 from .scene import KEYS_BY_NAME, Scene, _flatten
+from .sweepfolder import (HEADLINE, LEAD_COLUMNS, STATUS_COLUMNS, STATUSES, TEXT_COLUMNS,  # noqa: F401
+                          Scan, SweepFolder, commit_case, definition_difference, flatten_summary, new_row,
+                          read_table, table_columns)
 
 RANGE_KINDS = ("linspace", "logspace")
-TOP_LEVEL = ("description", "base", "grid", "zip", "outputs")
-STATUSES = ("ok", "not_converged", "failed")
-TEXT_COLUMNS = ("id", "status", "error_type", "error", "stop_reason")  # never parsed as numbers
-LEAD_COLUMNS = ("index", "id")
-STATUS_COLUMNS = ("status", "error_type", "error", "time_s")
-# Headline numbers first in the table, in this order; the others follow alphabetically.
-HEADLINE = ("converged", "iterations", "stop_reason", "Sigma", "p0", "p_min", "r_p_min", "p_max",
-            "p_edge", "R_lens_edge", "un_max_inward_center", "un_max_outward_limbus",
-            "un_max_inward_edge", "un_abs_max", "u_max", "S_abs_max", "S_eff_max")
-
+TOP_LEVEL = ("description", "base", "grid", "zip", "outputs", "max_cases")
 
 # -- cases -------------------------------------------------------------------------------------
 @dataclass(frozen=True)
@@ -123,20 +116,24 @@ class Sweep:
     @staticmethod
     def build(base: Scene | dict | None = None, grid: dict | None = None,
               zips: Sequence[dict] | dict | None = None, description: str = "",
-              outputs: Sequence[str] = (), source: str = "") -> "Sweep":
-        """Cases from a base scene, a grid ``{key: values}`` and zipped groups ``[{key: values}]``."""
+              outputs: Sequence[str] = (), source: str = "",
+              max_cases: int | tuple[int, str] | None = None) -> "Sweep":
+        """Cases from a base scene, a grid ``{key: values}`` and zipped groups ``[{key: values}]``.
+
+        The number of cases is checked against ``max_cases`` (None: see :func:`case_limit`; or a
+        ``(limit, where)`` pair from it) before any value list or case is built."""
         base = base if isinstance(base, Scene) else Scene(base or {})
-        grid = _axes("grid", grid or {})
         if isinstance(zips, dict):
             zips = [zips]
-        groups = [_zip_group(f"zip[{i}]" if len(zips) > 1 else "zip", z) for i, z in enumerate(zips or [])]
-        params = list(grid)
-        for g in groups:
-            params += list(g[0]) if g else []
+        grid = _axes("grid", grid or {})
+        groups = [_zip_axes(f"zip[{i}]" if len(zips) > 1 else "zip", z) for i, z in enumerate(zips or [])]
+        params = list(grid) + [k for g in groups for k in g]
         dup = sorted({k for k in params if params.count(k) > 1})
         if dup:
             raise ParameterError(f"sweep: key {dup[0]!r} is swept twice (in [grid] and [zip], or in two zip groups)")
-        factors = [[{k: v} for v in vals] for k, vals in grid.items()] + groups
+        limit = max_cases if isinstance(max_cases, tuple) else case_limit(("--max-cases", max_cases))
+        _check_count(grid, groups, limit)
+        factors = [[{k: v} for v in _values(*spec)] for k, spec in grid.items()] + [_zip_rows(g) for g in groups]
         cases, seen = [], {}
         for i, combo in enumerate(itertools.product(*factors) if factors else [()]):
             params_i = {k: v for part in combo for k, v in part.items()}
@@ -160,17 +157,20 @@ class Sweep:
                 "cases": [c.to_json() for c in self.cases]}
 
 
-def load_sweep(path, overrides: dict | None = None) -> Sweep:
-    """Read and validate a sweep file; ``overrides`` (dotted keys) are applied to the base scene."""
+def load_sweep(path, overrides: dict | None = None, max_cases: int | None = None) -> Sweep:
+    """Read and validate a sweep file; ``overrides`` (dotted keys) are applied to the base scene;
+    ``max_cases`` (``--max-cases``) overrides the file's ``max_cases`` (see :func:`case_limit`)."""
     p = Path(path)
     data = read_toml(p, "sweep file")
-    return sweep_from_dict(data, base_dir=p.parent, overrides=overrides, source=str(p))
+    return sweep_from_dict(data, base_dir=p.parent, overrides=overrides, source=str(p), max_cases=max_cases)
 
 
-def sweep_from_dict(data: dict, base_dir=".", overrides: dict | None = None, source: str = "") -> Sweep:
+def sweep_from_dict(data: dict, base_dir=".", overrides: dict | None = None, source: str = "",
+                    max_cases: int | None = None) -> Sweep:
     unknown = sorted(set(data) - set(TOP_LEVEL))
     if unknown:
         raise ParameterError(f"sweep file: unknown entry {unknown[0]!r}; allowed: {', '.join(TOP_LEVEL)}")
+    limit = case_limit(("--max-cases", max_cases), ("sweep max_cases", data.get("max_cases")))
     base = data.get("base", {})
     if isinstance(base, str):
         base_path = Path(base_dir) / base
@@ -191,7 +191,59 @@ def sweep_from_dict(data: dict, base_dir=".", overrides: dict | None = None, sou
     if not isinstance(outputs, list):
         raise ParameterError(f"sweep outputs = {outputs!r}: expected a list of summary names")
     desc = data.get("description", "")
-    return Sweep.build(base_scene, data.get("grid"), data.get("zip"), str(desc), outputs, source)
+    return Sweep.build(base_scene, data.get("grid"), data.get("zip"), str(desc), outputs, source, max_cases=limit)
+
+
+# -- how many cases ---------------------------------------------------------------------------
+# A case costs about 0.4 ms and 5 kB to build (its resolved scene; measured: 20,000 lens.E values
+# on the reference 2-core machine) before anything runs, and its rows (row.json read back, table
+# row) about 8 kB more once run. 100,000 cases are then about 40 s to build and 1.3 GB, and an hour
+# of computing at the best measured rate (28 cases/s, docs/sweeps.md); a million died of a
+# MemoryError at 5.6 GB. Far more sweeps above this are typos ({linspace = [0.1, 1, 1000000000]})
+# than plans, so more must be asked for.
+DEFAULT_MAX_CASES = 100_000
+MAX_CASES_ENV = "EYELENS_MAX_CASES"
+
+
+def case_limit(*given: tuple[str, object]) -> tuple[int, str]:
+    """(the largest number of cases allowed, where that limit comes from): the first of ``given``
+    ((where, value) pairs; None = not given) that is set, else $EYELENS_MAX_CASES, else
+    :data:`DEFAULT_MAX_CASES`."""
+    for where, v in given:
+        if v is not None:
+            return _positive_int(where, v), where
+    env = os.environ.get(MAX_CASES_ENV, "").strip()
+    if env:
+        try:
+            return _positive_int(MAX_CASES_ENV, int(env)), MAX_CASES_ENV
+        except ValueError:
+            raise ParameterError(f"{MAX_CASES_ENV} = {env!r}: expected a whole number >= 1") from None
+    return DEFAULT_MAX_CASES, "the default"
+
+
+def check_case_count(n: int, limit: tuple[int, str], what: str, detail: str = ""):
+    """Refuse ``n`` cases above ``limit`` (from :func:`case_limit`), naming both."""
+    top, source = limit
+    if n > top:
+        raise ParameterError(
+            f"{what}: {n:,} cases{f' ({detail})' if detail else ''} exceed the limit of {top:,} ({source}); "
+            f"to run them, raise it: max_cases = N in the file, --max-cases N or {MAX_CASES_ENV}=N")
+
+
+def _positive_int(where: str, v):
+    if v is None:
+        return None
+    if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+        raise ParameterError(f"{where} = {v!r}: expected a whole number >= 1")
+    return v
+
+
+def _check_count(grid: dict, groups: list[dict], limit: tuple[int, str]):
+    """The number of cases from the axis lengths alone (nothing is built yet)."""
+    factors = [(k, spec[2]) for k, spec in grid.items()]
+    factors += [(f"zip({', '.join(g)})", next(iter(g.values()))[2]) for g in groups]
+    n = math.prod(f for _, f in factors)
+    check_case_count(n, limit, "sweep", " x ".join(f"{k}: {f:,}" for k, f in factors))
 
 
 def _is_range(v) -> bool:
@@ -210,7 +262,8 @@ def _leaves(section: str, table: dict) -> dict:
     return out
 
 
-def _axes(section: str, table: dict) -> dict:
+def _axes(section: str, table: dict) -> dict[str, tuple]:
+    """``{key: (where, spec, length)}``: keys and specs checked, value lists not built."""
     if not isinstance(table, dict):
         raise ParameterError(f"sweep [{section}]: expected a table of scene keys")
     axes = {}
@@ -218,38 +271,52 @@ def _axes(section: str, table: dict) -> dict:
         where = f"{section}.{key}"
         if key not in KEYS_BY_NAME:
             raise ParameterError(f"sweep {where}: unknown scene key {key!r}; see docs/scene.md for the keys")
-        axes[key] = _values(where, v)
+        axes[key] = (where, v, _length(where, v))
     return axes
 
 
-def _zip_group(section: str, table: dict) -> list[dict]:
+def _zip_axes(section: str, table: dict) -> dict[str, tuple]:
     axes = _axes(section, table)
     if not axes:
         raise ParameterError(f"sweep [{section}]: empty; give at least one key")
-    lengths = {k: len(v) for k, v in axes.items()}
+    lengths = {k: spec[2] for k, spec in axes.items()}
     if len(set(lengths.values())) > 1:
         desc = ", ".join(f"{k} has {n}" for k, n in lengths.items())
         raise ParameterError(f"sweep [{section}]: zipped lists must have equal lengths ({desc})")
-    n = next(iter(lengths.values()))
-    return [{k: axes[k][i] for k in axes} for i in range(n)]
+    return axes
 
 
-def _values(where: str, v) -> list:
+def _zip_rows(axes: dict[str, tuple]) -> list[dict]:
+    values = {k: _values(*spec) for k, spec in axes.items()}
+    n = next(iter(axes.values()))[2]
+    return [{k: values[k][i] for k in values} for i in range(n)]
+
+
+def _length(where: str, v) -> int:
+    """How many values ``v`` (a list or a range) gives, without building them."""
     if _is_range(v):
         if len(v) != 1:
             raise ParameterError(f"sweep {where}: give one of {RANGE_KINDS}, not several")
         kind, spec = next(iter(v.items()))
-        return _range(f"{where}.{kind}", kind, spec)
+        return _range_spec(f"{where}.{kind}", kind, spec)[2]
     if isinstance(v, dict):
         raise ParameterError(f"sweep {where} = {v!r}: expected a list or {{linspace|logspace = [a, b, n]}}")
     if not isinstance(v, list):
         raise ParameterError(f"sweep {where} = {v!r}: expected a list of values or a range")
     if not v:
         raise ParameterError(f"sweep {where}: empty list; give at least one value")
+    return len(v)
+
+
+def _values(where: str, v, n: int) -> list:
+    """The values of an axis already checked by :func:`_length` (``n`` of them)."""
+    if _is_range(v):
+        kind, spec = next(iter(v.items()))
+        return _range(kind, *_range_spec(f"{where}.{kind}", kind, spec))
     return list(v)
 
 
-def _range(where: str, kind: str, spec) -> list[float]:
+def _range_spec(where: str, kind: str, spec) -> tuple[float, float, int]:
     if not isinstance(spec, list) or len(spec) != 3:
         raise ParameterError(f"sweep {where} = {spec!r}: expected [a, b, n]")
     a, b, n = spec
@@ -260,6 +327,10 @@ def _range(where: str, kind: str, spec) -> list[float]:
         raise ParameterError(f"sweep {where}: n = {n!r} must be an integer >= 1")
     if kind == "logspace" and (a <= 0 or b <= 0):
         raise ParameterError(f"sweep {where}: a = {a}, b = {b} must be > 0 (the endpoints, not exponents)")
+    return a, b, n
+
+
+def _range(kind: str, a: float, b: float, n: int) -> list[float]:
     if n == 1:
         return [float(a)]
     t = [i / (n - 1) for i in range(n)]
@@ -286,28 +357,13 @@ def solve_case(scene: Scene):
     return solve(scene)
 
 
-def flatten_summary(summary: dict) -> dict:
-    """summary.json as one flat row: nested dicts (``stages_s``) become ``stages_s.<name>``."""
-    out = {}
-    for k, v in summary.items():
-        if k == "scene":
-            continue
-        if isinstance(v, dict):
-            out.update({f"{k}.{kk}": vv for kk, vv in _flatten(v).items()})
-        elif isinstance(v, (bool, int, float, str)) or v is None:
-            out[k] = v
-        elif hasattr(v, "item"):
-            out[k] = v.item()
-    return out
-
-
 def execute_case(case_fn: Callable, case: dict, out: str) -> dict:
     """Run one case and commit its folder ``cases/<id>/`` atomically; return its row.
 
     Errors of the case (any exception) are recorded in the row; the sweep goes on.
     """
     t0 = time.perf_counter()
-    row = {"index": case["index"], "id": case["id"], **case["params"]}
+    row = new_row(case)
     result, tb = None, None
     try:
         result = case_fn(Scene(case["scene"]))
@@ -322,137 +378,6 @@ def execute_case(case_fn: Callable, case: dict, out: str) -> dict:
         row.update(flatten_summary(result.summary))
     commit_case(Path(out), case["id"], row, result=result, tb=tb, t0=t0)
     return row
-
-
-def commit_case(out: Path, cid: str, row: dict, result=None, tb: str | None = None, t0: float | None = None):
-    """Write ``cases/<id>/`` (result files, row.json, traceback, manifest) in one commit.
-    With ``t0`` (a perf_counter start), ``row["time_s"]`` is set to the time until the result is saved."""
-    # No fsync per case: the commit makes a killed sweep safe, an fsync costs as much as a tenth
-    # of a fast case, and after a power loss a torn file fails the manifest's checksum.
-    with folders.staged(out / "cases" / cid, "case", owned=True, what="sweep case") as stage:
-        if result is not None:
-            result.write_files(stage, vtu=result.scene.get("output", {}).get("vtu", True))
-        if tb:
-            (stage / "traceback.txt").write_text(tb)
-        if t0 is not None:
-            row["time_s"] = time.perf_counter() - t0
-        (stage / "row.json").write_text(json.dumps(row, indent=1, default=json_default) + "\n")
-
-
-def _write_atomic(path: Path, text: str):
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.{threading.get_ident()}.tmp")
-    with open(tmp, "w") as f:
-        f.write(text)
-        f.flush()
-        os.fsync(f.fileno())
-    os.replace(tmp, path)
-
-
-# -- the output folder --------------------------------------------------------------------------
-class SweepFolder:
-    """The output folder of a sweep: lock, case list, finished rows, the table."""
-
-    def __init__(self, out):
-        self.out = Path(out)
-        self.cases_dir = self.out / "cases"
-        self._lock_file = None
-
-    def lock(self):
-        """One sweep at a time per folder: a second run would compute the same cases twice."""
-        self.out.mkdir(parents=True, exist_ok=True)
-        f = open(self.out / ".lock", "w")
-        try:
-            fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            f.close()
-            raise ParameterError(f"--out {str(self.out)!r}: another sweep is running in this folder") from None
-        self._lock_file = f
-        folders.remove_stale_stages(self.cases_dir)  # left by a killed run: never committed
-
-    def unlock(self):
-        if self._lock_file:
-            self._lock_file.close()
-            self._lock_file = None
-
-    def write_sweep(self, sweep: Sweep):
-        _write_atomic(self.out / "sweep.json", json.dumps(sweep.to_json(), indent=1) + "\n")
-
-    def read_sweep(self) -> dict:
-        p = self.out / "sweep.json"
-        if not p.exists():
-            raise ParameterError(f"{str(self.out)!r} is not a sweep output folder (no sweep.json)")
-        return json.loads(p.read_text())
-
-    def row(self, cid: str) -> dict | None:
-        p = self.cases_dir / cid / "row.json"
-        try:
-            return json.loads(p.read_text())
-        except (FileNotFoundError, json.JSONDecodeError):
-            return None
-
-    def rows(self, ids: Iterable[str]) -> dict[str, dict]:
-        return {cid: r for cid in ids if (r := self.row(cid)) is not None}
-
-    def write_table(self, rows: list[dict], params: Sequence[str], parquet: bool = False) -> Path:
-        """table.csv (and table.parquet) from rows, written atomically, rows in case order."""
-        rows = sorted(rows, key=lambda r: r["index"])
-        cols = table_columns(rows, params)
-        buf = io.StringIO()
-        w = csv.DictWriter(buf, fieldnames=cols, extrasaction="ignore", lineterminator="\n")
-        w.writeheader()
-        for r in rows:
-            w.writerow({k: _csv_value(r.get(k)) for k in cols})
-        path = self.out / "table.csv"
-        _write_atomic(path, buf.getvalue())
-        if parquet:
-            _write_parquet(self.out / "table.parquet", rows, cols)
-        return path
-
-
-def table_columns(rows: list[dict], params: Sequence[str]) -> list[str]:
-    lead = list(LEAD_COLUMNS) + list(params) + list(STATUS_COLUMNS)
-    seen = {k for r in rows for k in r} - set(lead)
-    head = [k for k in HEADLINE if k in seen]
-    return lead + head + sorted(seen - set(head))
-
-
-def _csv_value(v):
-    if v is None:
-        return ""
-    if isinstance(v, float):
-        return repr(v)
-    return v
-
-
-def _write_parquet(path: Path, rows: list[dict], cols: list[str]):
-    try:
-        import pyarrow as pa
-        import pyarrow.parquet as pq
-    except ImportError:
-        return
-    data = {c: [r.get(c) for r in rows] for c in cols}
-    tmp = path.with_name(f".{path.name}.tmp")
-    pq.write_table(pa.table(data), tmp)
-    os.replace(tmp, path)
-
-
-def read_table(path) -> list[dict]:
-    """table.csv back as dicts of typed values (numbers, booleans, strings; empty -> None)."""
-    with open(path, newline="") as f:
-        return [{k: v if k in TEXT_COLUMNS else _parse(v) for k, v in r.items()} for r in csv.DictReader(f)]
-
-
-def _parse(v: str):
-    if v == "":
-        return None
-    if v in ("True", "False"):
-        return v == "True"
-    for t in (int, float):
-        try:
-            return t(v)
-        except ValueError:
-            pass
-    return v
 
 
 # -- executors: lanes with cache affinity ------------------------------------------------------
@@ -580,6 +505,26 @@ class Progress:
                 self.stream.write("\n")
 
 
+class CheckProgress(Progress):
+    """Progress of reading the case folders of a resumed sweep, shown once it takes longer than
+    ``QUIET_S``: every file's checksum is verified, about 4 ms per case of 2.7 MB (scene defaults)
+    and 0.3 ms per rigid-eye case (measured: docs/sweeps.md)."""
+
+    QUIET_S = 2.0
+
+    def __init__(self, total: int, enabled: bool = True):
+        super().__init__(total, 0, enabled=enabled)
+        self._shown = False
+
+    def line(self) -> str:
+        return f"sweep: checking case folders: {self.done}/{self.total}, {_hms(time.perf_counter() - self.t0)} elapsed"
+
+    def draw(self, force: bool = False):
+        if self._shown or time.perf_counter() - self.t0 >= self.QUIET_S:
+            self._shown = True
+            super().draw(force)
+
+
 def _hms(s: float) -> str:
     s = int(round(s))
     return f"{s // 3600}:{s % 3600 // 60:02d}:{s % 60:02d}"
@@ -591,10 +536,12 @@ class SweepRun:
     """What :func:`run_sweep` did."""
 
     out: Path
-    rows: list[dict]
-    computed: int
-    skipped: int
+    rows: list[dict]  # the table's rows
+    computed: int  # cases run now
+    skipped: int  # cases done earlier and kept
     elapsed_s: float
+    damaged: int = 0  # case folders found damaged (and computed again)
+    other_versions: int = 0  # cases found computed by another eyelens version or solver revision
 
     @property
     def failed(self) -> int:
@@ -607,6 +554,7 @@ class SweepRun:
 
 def run_sweep(sweep: Sweep | Sequence[Case], out, *, case_fn: Callable | None = None,
               executor=None, workers: int | None = None, retry_failed: bool = False,
+              extend: bool = False, restart: bool = False, reuse_other_versions: bool = False,
               progress: bool = True, params: Sequence[str] | None = None,
               table_every_s: float = 0.5) -> SweepRun:
     """Run the cases that ``out`` does not have yet and write the table.
@@ -614,7 +562,8 @@ def run_sweep(sweep: Sweep | Sequence[Case], out, *, case_fn: Callable | None = 
     Parameters
     ----------
     sweep : a :class:`Sweep`, or a list of :class:`Case` (then ``params`` names the columns).
-    out : output folder (created; reused by reruns).
+    out : output folder: new, empty, or a folder of this sweep (reused by reruns). A folder of
+        another sweep definition is refused unless ``extend`` or ``restart``.
     case_fn : ``case_fn(scene) -> Result``, picklable (a module-level function); default
         :func:`solve_case`.
     executor : None (``workers`` local processes), ``"inline"`` (this process), a
@@ -622,43 +571,111 @@ def run_sweep(sweep: Sweep | Sequence[Case], out, *, case_fn: Callable | None = 
         :class:`Lane` (one queue per worker, cases sharing a mesh kept together).
     workers : local processes when ``executor`` is None (default: the number of cores).
     retry_failed : rerun cases recorded as failed (normally they count as done).
+    extend : ``out`` holds another sweep definition: keep its complete cases that are in this
+        one (re-indexed), compute the rest.
+    restart : remove the case folders eyelens wrote in ``out`` and compute every case.
+    reuse_other_versions : keep cases computed by another eyelens version or solver revision
+        (normally they are computed again).
+    progress : a progress line and notices on stderr.
     table_every_s : the table is regenerated at most this often while running, and at the end.
     """
-    if isinstance(sweep, Sweep):
-        cases, params = sweep.cases, sweep.params
-    else:
-        cases, params = list(sweep), list(params or [])
-        sweep = Sweep(Scene(), list(params), list(cases))
+    if extend and restart:
+        raise ParameterError("--extend and --restart: give one of them")
+    if not isinstance(sweep, Sweep):
+        sweep = Sweep(Scene(), list(params or []), list(sweep))
+    cases, params = sweep.cases, sweep.params
     case_fn = case_fn or solve_case
     _ignore_sigpipe()
     folder = SweepFolder(out)
     folder.lock()
     t0 = time.perf_counter()
     try:
-        folder.write_sweep(sweep)
-        rows = folder.rows(c.id for c in cases)
-        if retry_failed:
-            rows = {k: r for k, r in rows.items() if r.get("status") != "failed"}
-        pending = [c for c in cases if c.id not in rows]
-        bar = Progress(len(cases), len(rows), enabled=progress)
+        found = _adopt(folder, sweep, extend, restart, progress)
+        rows = found.rows
+        redo = _redo(found, retry_failed, reuse_other_versions, progress)
+        pending = [c for c in cases if c.id not in rows or c.id in redo]
+        bar = Progress(len(cases), len(cases) - len(pending), enabled=progress)
         computed = 0
         if pending:
             lanes, own = _lanes(executor, workers, len(pending))
             finished = False
             try:
-                computed = _drive(lanes, pending, case_fn, folder, rows, params, bar, table_every_s)
+                computed = _drive(lanes, pending, case_fn, folder, rows, bar, table_every_s,
+                                  lambda: folder.write_table(params, cases, rows))
                 finished = True
             finally:
                 if own:
                     _shutdown(lanes, abort=not finished)
                 if not finished:  # interrupted: leave the table current with what did finish
-                    folder.write_table(list(rows.values()), params)
+                    folder.write_table(params, cases, rows)
         bar.close()
-        ordered = [rows[c.id] for c in cases if c.id in rows]
-        folder.write_table(ordered, params, parquet=True)
-        return SweepRun(folder.out, ordered, computed, len(cases) - len(pending), time.perf_counter() - t0)
+        table = folder.write_table(params, cases, rows, parquet=True)
+        return SweepRun(folder.out, table, computed, len(cases) - len(pending), time.perf_counter() - t0,
+                        len(found.damaged), len(found.other_versions))
     finally:
         folder.unlock()
+
+
+def _say(msg: str):
+    print(f"sweep: {msg}", file=sys.stderr, flush=True)
+
+
+def _quiet(msg: str):
+    pass
+
+
+def check_out(out, sweep: Sweep | None = None, extend: bool = False, restart: bool = False) -> str | None:
+    """Refuse (ParameterError) an output folder that :func:`run_sweep` would refuse: not new, empty
+    or a sweep's; a folder of another definition than ``sweep`` unless ``extend`` or ``restart``.
+    Returns how the definitions differ (None: the same, or no sweep yet). Changes nothing."""
+    folder = out if isinstance(out, SweepFolder) else SweepFolder(out)
+    folder.check()
+    diff = definition_difference(folder.read_sweep(), sweep) if sweep is not None and folder.has_sweep() else None
+    if diff and not (extend or restart):
+        raise ParameterError(
+            f"--out {str(folder.out)!r} holds another sweep ({diff}): give --extend to keep its cases that "
+            "are in this one, --restart to compute everything again, or name another --out")
+    return diff
+
+
+def _adopt(folder: SweepFolder, sweep: Sweep, extend: bool, restart: bool, progress: bool) -> Scan:
+    """Take the (locked) folder for ``sweep``: refuse another definition unless extending or
+    restarting, read its cases, write the definition. Nothing is changed before a refusal."""
+    say = _say if progress else _quiet
+    diff = check_out(folder, sweep, extend, restart)
+    if restart:
+        say(f"--restart: case folders of earlier runs removed: {folder.remove_cases()}")
+    check = CheckProgress(len(sweep.cases), enabled=progress)
+    found = folder.scan(sweep.cases, reposition=extend, tick=lambda: check.update(True))
+    check.close()
+    if extend and diff:
+        say(f"--extend: earlier cases kept: {len(found.rows)} ({found.moved} moved to their new index), "
+            f"cases to compute: {len(sweep.cases) - len(found.rows)}")
+    folder.write_sweep(sweep)
+    return found
+
+
+def _redo(found: Scan, retry_failed: bool, reuse_other_versions: bool, progress: bool) -> set[str]:
+    """The complete cases to compute again; says why."""
+    say = _say if progress else _quiet
+    if found.damaged:
+        say(f"damaged case folders, computed again: {len(found.damaged)} "
+            f"(the first: {next(iter(found.damaged.values()))})")
+    redo = set()
+    if found.other_versions:
+        seen = ", ".join(sorted({_version_text(v) for v in found.other_versions.values()}))
+        what = ("kept (--reuse-other-versions)" if reuse_other_versions else
+                "computed again (--reuse-other-versions keeps them)")
+        say(f"cases computed by another eyelens: {len(found.other_versions)}, by {seen}, not by this "
+            f"{_version_text(numbers_version())}: {what}")
+        redo |= set() if reuse_other_versions else set(found.other_versions)
+    if retry_failed:
+        redo |= {cid for cid, r in found.rows.items() if r["status"] == "failed"}
+    return redo
+
+
+def _version_text(v: dict) -> str:
+    return f"eyelens {v.get('eyelens')} solver revision {v.get('solver_revision')}"
 
 
 def _ignore_sigpipe():
@@ -709,7 +726,7 @@ class WorkersDying(EyelensError):
     """Worker processes die before finishing any case (e.g. they cannot import __main__)."""
 
 
-def _drive(lanes, pending, case_fn, folder, rows, params, bar, table_every_s) -> int:
+def _drive(lanes, pending, case_fn, folder, rows, bar, table_every_s, write_table) -> int:
     """Feed the lanes, commit rows as futures finish, steal work for idle lanes."""
     for lane, q in zip(lanes, plan(pending, len(lanes))):
         lane.queue = q
@@ -766,7 +783,7 @@ def _drive(lanes, pending, case_fn, folder, rows, params, bar, table_every_s) ->
             computed += 1
             bar.update(row["status"] != "failed")
         if time.perf_counter() - last_table >= table_every_s:
-            folder.write_table(list(rows.values()), params)
+            write_table()
             last_table = time.perf_counter()
 
 
@@ -795,23 +812,20 @@ def _lane_broke(lane: Lane, futures: dict) -> Case:
 
 
 def _infrastructure_failure(case: Case, err: BaseException, folder: SweepFolder, kind: str | None = None) -> dict:
-    row = {"index": case.index, "id": case.id, **case.params, "status": "failed",
-           "error_type": kind or type(err).__name__, "error": str(err).splitlines()[0] if str(err) else "",
-           "time_s": None}
+    row = {**new_row(_task(case)), "status": "failed", "error_type": kind or type(err).__name__,
+           "error": str(err).splitlines()[0] if str(err) else "", "time_s": None}
     commit_case(folder.out, case.id, row, tb="".join(traceback.format_exception(err)))
     return row
 
 
 # -- reading an output folder -----------------------------------------------------------------
 def load_output(out) -> tuple[dict, list[dict]]:
-    """(sweep.json, rows of the finished cases in case order) of an output folder; rewrites the
-    table from the case folders, so it is current even after a crash."""
+    """(sweep.json, the table's rows: the complete case folders, in case order) of an output
+    folder; rewrites the table from them, so it is current even after a crash."""
     folder = SweepFolder(out)
     meta = folder.read_sweep()
-    found = folder.rows(c["id"] for c in meta["cases"])
-    rows = [found[c["id"]] for c in meta["cases"] if c["id"] in found]
-    folder.write_table(rows, meta["params"], parquet=True)
-    return meta, rows
+    cases = [Case(c["index"], c["id"], c["params"], {}) for c in meta["cases"]]
+    return meta, folder.write_table(meta["params"], cases, folder.scan(cases).rows, parquet=True)
 
 
 @contextmanager
