@@ -10,8 +10,8 @@ export MPLBACKEND := Agg
 .PHONY: demo test deps venv install ctest pytest sanitize dev bench clean
 
 demo: install
-	$(VENV)/bin/eyelens geometry --out out/geometry
-	$(VENV)/bin/eyelens run --out out/baseline
+	$(VENV)/bin/eyelens geometry --overwrite --out out/geometry
+	$(VENV)/bin/eyelens run --overwrite --out out/baseline
 
 # sanitize: the C++ tests again under AddressSanitizer (with leak checks) and UBSan.
 test: install ctest sanitize pytest
