@@ -103,8 +103,9 @@ def verified(folder: Path) -> bool:
 def _refuses_user_folder(cmd_args, make_target):
     def run(tmp: Path):
         target = make_target(tmp)
+        args = cmd_args(target)  # writes its input files (a sweep file, a catalogue) first
         before = snapshot(tmp)
-        p = cli(*cmd_args(target), cwd=tmp)
+        p = cli(*args, cwd=tmp)
         if snapshot(tmp) != before:
             return "data lost"
         return classify_cli(p, expect_ok=False)
@@ -316,11 +317,16 @@ def _damage_case(name, damage):
         _sweep(tmp)
         cases = sorted((tmp / "sw" / "cases").iterdir())
         damage(cases[1])
+        before = snapshot(tmp / "sw" / "cases")
         p = _sweep(tmp)
         if p is None:
             return "hang"
         if p.returncode < 0 or "Traceback" in p.stderr:
             return "crash"
+        if p.returncode == 2 and p.stderr.strip().splitlines()[-1].startswith("eyelens: error:"):
+            # refused to replace what is not an eyelens folder (a file in a case's place)
+            kept = all(snapshot(tmp / "sw" / "cases").get(k) == v for k, v in before.items())
+            return "clear error" if kept else "data lost"
         return "correct" if p.returncode == 0 and _table_consistent(tmp / "sw") else "silent wrong"
     case("sweep state", f"resume after {name}")(run)
 
@@ -365,24 +371,21 @@ def _(tmp):
 
 @case("sweep state", "cases from another eyelens version are not silently reused")
 def _(tmp):
+    from eyelens import folders
+
     _sweep(tmp)
     for row in (tmp / "sw" / "cases").glob("*/row.json"):  # as an older eyelens would have left them
         d = json.loads(row.read_text())
-        for k in list(d):
-            if k.startswith("provenance.") or k in ("solver_revision", "eyelens_version"):
-                d[k] = "0.0.0" if "version" in k or k == "provenance.eyelens" else -1
+        d["version"] = {"eyelens": "0.0.9", "solver_revision": 0}
         row.write_text(json.dumps(d))
-        from eyelens import folders
-
-        m = folders.read_manifest(row.parent)
-        folders.write_manifest(row.parent, m.get("kind", "case"),
-                               {k: (-1 if k == "solver_revision" else "0.0.0" if k == "eyelens" else v)
-                                for k, v in m.items() if k not in ("format", "version", "kind", "files")})
+        folders.write_manifest(row.parent, folders.read_manifest(row.parent)["kind"])
     p = _sweep(tmp)
     if p is None or p.returncode < 0 or "Traceback" in p.stderr:
         return "hang" if p is None else "crash"
     said = "version" in p.stderr.lower()
-    return "correct" if said and _table_consistent(tmp / "sw") else "silent wrong"
+    recomputed = all(json.loads(r.read_text())["version"]["solver_revision"] != 0
+                     for r in (tmp / "sw" / "cases").glob("*/row.json"))
+    return "correct" if said and recomputed and _table_consistent(tmp / "sw") else "silent wrong"
 
 
 # -- 4. bounds ----------------------------------------------------------------------------------
