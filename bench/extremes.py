@@ -202,8 +202,8 @@ def check_result(r, eps: float) -> list[str]:
     # |T(R_lens)| ~ rtol R_lens is the shooting's floor; 1e-6 cm is 2e-4 of T's scale 0.006 cm.
     if abs(L["residual"]) > 1e-6:
         bad.append(f"lens edge tension T(R_lens) = {L['residual']:.3g} cm")
-    # Zero net vertical force (NOTES.md 5.4): int p R dR = 0 exactly. The trapezoid rule on the
-    # lens grid leaves <= 2.1e-4 of int |p| R dR on smooth pressures (NOTES); steep lens edges
+    # Zero net vertical force (docs/derivations.md D7.4): int p R dR = 0 exactly. The trapezoid rule on the
+    # lens grid leaves <= 2.1e-4 of int |p| R dR on smooth pressures (docs/derivations.md D7.4); steep lens edges
     # and stiff lenses put sharp features in p, so the rule's own error is estimated from the
     # grid of double spacing (second order: error ~ (I_h - I_2h) / 3) and allowed twice over.
     f = L["p"] * R

@@ -28,7 +28,7 @@ import numpy as np
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent / "tests"))
-R_EDGE = 0.7213  # lens-edge radius on the average eye (NOTES.md 7)
+R_EDGE = 0.7213  # lens-edge radius on the average eye (docs/derivations.md D9)
 
 
 def peak_mib() -> float:

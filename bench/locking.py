@@ -2,7 +2,7 @@
 
 Reference: a Taylor-Hood P2-P1 mixed displacement-pressure formulation on the same meshes,
 assembled here independently in numpy/scipy (collapsed Gauss quadrature, its own shape
-functions), r-weighted with the hoop terms (NOTES.md 6):
+functions), r-weighted with the hoop terms (docs/derivations.md D8.2):
 
     int 2 mu eps(u):eps(w) r + int p div(w) r = f(w),   int div(u) q r - int p q / lambda r = 0,
 
@@ -61,7 +61,7 @@ def p2_basis(xi):
 
 
 class Assembly:
-    """Element geometry at the quadrature points and the r-weighted forms of NOTES.md 6."""
+    """Element geometry at the quadrature points and the r-weighted forms of docs/derivations.md D8.2."""
 
     def __init__(self, mesh, n_gauss: int = 5):
         self.mesh = mesh
@@ -178,7 +178,7 @@ class PyEye:
 # -- the coupled problem with a Python eye ----------------------------------------------------
 def couple(solve_eye, load, surface_nodes, points, eye_shape, lens_shape, tau, E_lens, grid,
            eps=1e-6, knot=0.04, max_it=100):
-    """The paper's plain staggered iteration (NOTES.md S1, S3) around any eye solver."""
+    """The paper's plain staggered iteration (docs/derivations.md D10, D11) around any eye solver."""
     h_core, g_core, t_core = eye_shape.core, lens_shape.core, tau.core
     opt = _core.LensOptions(rtol=1e-10, atol=1e-16)
     r_nodes = points[surface_nodes, 0]

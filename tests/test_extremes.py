@@ -126,7 +126,7 @@ def test_stiff_lens_imposes_its_shape_on_the_eye():
     The distance falls like 1/E under the lens, except in a boundary layer at the free lens edge:
     there the eye must be pulled ~0.2 mm to meet an unstretched lens, and the pressure
     concentrates (a rigid-punch edge). The layer is about one tension length wide, lambda_c =
-    2 pi 2 (1 - nu^2) N / E_eye = 0.17 cm at E = 1000 (NOTES.md S1, N the apex membrane tension),
+    2 pi 2 (1 - nu^2) N / E_eye = 0.17 cm at E = 1000 (docs/derivations.md D10.3, N the apex membrane tension),
     so the 1/E decay is measured on s <= 0.5 cm = R_lens - 0.2 cm; over the whole lens the
     distance must still decrease.
     """
@@ -161,7 +161,7 @@ def test_continuous_in_nu_up_to_04999(E):
 
 @pytest.mark.parametrize("E", [50.0, 100.0])
 def test_knot_spacing_leaves_the_displacement(E):
-    """The smoothing of H is a numerical device (NOTES.md S1): halving its knot spacing must not
+    """The smoothing of H is a numerical device (docs/derivations.md D10.3): halving its knot spacing must not
     move the headline displacements. This holds up to E = 100; at E = 1000 the inward centre
     displacement moves by 1.2 % and local pressure extremes and stress maxima by 10-30 %
     (docs/robustness.md), where the strain warning already flags the answer."""

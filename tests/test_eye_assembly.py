@@ -1,7 +1,7 @@
 """The C++ system matrix against an independent numpy assembly, and its structure.
 
 The numpy code below re-derives the 6-node isoparametric element, the strain vector
-(eps_rr, eps_zz, u_r/r, gamma_rz), D(lambda, mu) and the r weight from NOTES.md 6, with its own
+(eps_rr, eps_zz, u_r/r, gamma_rz), D(lambda, mu) and the r weight from docs/derivations.md D8.2, with its own
 copy of Radon's degree-5 rule. On a tiny mesh with curved interior and boundary edges the two
 matrices agree to round-off, and so do the load vectors of a smooth pressure.
 """

@@ -7,7 +7,7 @@ from eyelens import geometry
 from eyelens.errors import ParameterError
 from eyelens.eye import Eye
 
-R_EDGE = 0.7213  # eye reference radius of the lens edge, average lens on the average eye (NOTES 7)
+R_EDGE = 0.7213  # eye reference radius of the lens edge, average lens on the average eye (docs/derivations.md D9)
 
 
 @pytest.fixture(scope="module")
@@ -76,7 +76,7 @@ def test_no_nan_near_the_axis_and_hoop_limit(shape, mesh):
     st = eye.strip(u, shape, depths=np.linspace(0, 0.05, 6), r=np.array([0.0, 1e-9, 0.3, 0.72, 1.19]))
     for key in ("S_tn", "S_tt", "S_eff", "S_eff_avg"):
         assert np.all(np.isfinite(st[key])), key
-    # Traction-free shear on Gamma_out (S n = -P n, NOTES S8): t.S.n at d = 0 is a small
+    # Traction-free shear on Gamma_out (S n = -P n, docs/derivations.md D14): t.S.n at d = 0 is a small
     # discretisation residue compared with the hoop-plane stress t.S.t.
     assert np.abs(st["S_tn"][:, 0]).max() < 0.1 * np.abs(st["S_tt"]).max()
 

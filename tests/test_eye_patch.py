@@ -1,4 +1,4 @@
-"""Hydrostatic patch test on every eye shape (NOTES.md 6, verification).
+"""Hydrostatic patch test on every eye shape (docs/derivations.md D8.6).
 
 A uniform pressure P on all of Gamma_out with u_r = 0 on the axis and u_z = 0 on the bottom
 has the exact solution u = eps0 (r, z - z_b), eps0 = -P (1 - 2 nu) / E, and the stress -P I.

@@ -1,6 +1,6 @@
-"""Geometry of eye and lens: continuity, the paper's tables, NOTES.md numbers, bad input.
+"""Geometry of eye and lens: continuity, the paper's tables, docs/derivations.md D1–D3 numbers, bad input.
 
-Reference numbers come from paper.tex (Tables A1, A2) and NOTES.md sections 1-3; where NOTES
+Reference numbers come from the paper (Tables A1, A2) and docs/derivations.md D1–D3; where docs/derivations.md
 prints three decimals the tolerance is half a unit of the last printed digit.
 """
 import math
@@ -14,11 +14,11 @@ from eyelens.errors import ParameterError
 from eyelens.geometry import (EYE_PRESETS, LENS_PRESETS, EyeShape, LensShape, Thickness,
                               check_fit, eye, lens)
 
-HALF_3DP = 5e-4  # half a unit in the third decimal: NOTES/paper numbers printed to 3 decimals
+HALF_3DP = 5e-4  # half a unit in the third decimal: docs/derivations.md D1–D3 / paper numbers printed to 3 decimals
 HALF_6DP = 5e-7  # same for 6 decimals
 
 
-# -- the three pieces of h, written out independently of the C++ core (NOTES.md 1.1-1.3) ------
+# -- the three pieces of h, written out independently of the C++ core (docs/derivations.md D1) ------
 def cornea_jet(e, r):
     k = e.b_c**2 / e.a_c**2
     q = e.b_c**2 - k * r * r
@@ -65,7 +65,7 @@ def test_c2_mode_is_c2_at_both_limbus_bounds(name):
         assert np.all(np.abs(jump) < 1e-12), jump
 
 
-# NOTES.md K1: h'' jumps (right minus left) of the paper-table surface.
+# docs/derivations.md D1.4: h'' jumps (right minus left) of the paper-table surface.
 PAPER_CURVATURE_JUMPS = {"flat_cornea": (-4.420, -1.058), "average": (-1.538, -1.058),
                          "steep_cornea": (-0.604, -1.058), "flat_sclera": (-1.538, -0.013)}
 
@@ -75,20 +75,20 @@ def test_paper_mode_is_c1_with_the_notes_curvature_jumps(name):
     at_c, at_s = jumps(eye(name, limbus="paper"))
     assert np.all(np.abs(at_c[:2]) < 1e-12) and np.all(np.abs(at_s[:2]) < 1e-12)
     want_c, want_s = PAPER_CURVATURE_JUMPS[name]
-    # NOTES derives these from the printed l_i; their 3-decimal rounding moves h'' at a bound
+    # docs/derivations.md D1.4 gives these from the printed l_i; their 3-decimal rounding moves h'' at a bound
     # by up to (6*0.2 + 6*0.2^2 + 2*0.2^3) * 5e-4 = 7.3e-4.
     assert at_c[2] == pytest.approx(want_c, abs=7.3e-4 + HALF_3DP)
     assert at_s[2] == pytest.approx(want_s, abs=7.3e-4 + HALF_3DP)
 
 
-# paper.tex Table A2, l_1..l_6 as printed.
+# The paper's Table A2, l_1..l_6 as printed.
 PRINTED_L = {
     "flat_cornea": (25.902, 536.827, 6900.432, -42.384, 545.984, -5042.020),
     "average": (24.847, 502.197, 6099.372, -42.384, 545.984, -5042.020),
     "steep_cornea": (24.349, 485.789, 5760.904, -42.384, 545.984, -5042.020),
     "flat_sclera": (24.847, 502.197, 6099.372, -46.058, 670.302, -6614.444),
 }
-# NOTES.md 1.3, the C2 solution.
+# docs/derivations.md D1.3, the C2 solution.
 C2_L = {
     "flat_cornea": (25.902, 536.827, 6624.203, -42.384, 545.984, -5108.169),
     "average": (24.847, 502.197, 6003.215, -42.384, 545.984, -5108.169),
@@ -109,7 +109,7 @@ def test_c2_coefficients_match_notes(name):
     np.testing.assert_allclose(got, C2_L[name], rtol=0, atol=HALF_3DP)
 
 
-# NOTES.md 1.1 (a_c, b_c) and 1.2 (z_s, h(R_eye)).
+# docs/derivations.md D1.1 (a_c, b_c) and D1.2 (z_s, h(R_eye)).
 SHAPE_NUMBERS = {"flat_cornea": (0.592662, 0.447450, -1.313750, -1.313750),
                  "average": (0.639081, 0.527000, -1.313750, -1.313750),
                  "steep_cornea": (0.679947, 0.604350, -1.313750, -1.313750),
@@ -135,7 +135,7 @@ def test_h_strictly_decreasing(name, mode):
     assert np.all(h1[1:] < 0)
 
 
-# NOTES.md 2: b recomputed from g(R_lens) = z_lens.
+# docs/derivations.md D2: b recomputed from g(R_lens) = z_lens.
 LENS_B = {"flat": 0.849034, "average": 0.809483, "steep": 0.791020}
 
 
@@ -155,7 +155,7 @@ def test_varying_thickness_matches_notes():
     i = np.argmax(tau)
     assert tau[0] == pytest.approx(35.0, abs=1e-9)     # G1, G2 tails at 0 are < 1e-20 um
     assert tau[i] == pytest.approx(269.008, abs=HALF_3DP)
-    assert r[i] == pytest.approx(0.62279, abs=HALF_6DP * 10)  # NOTES prints 0.62279
+    assert r[i] == pytest.approx(0.62279, abs=HALF_6DP * 10)  # docs/derivations.md D3 prints 0.62279
     assert tau[-1] == pytest.approx(37.113, abs=HALF_3DP)
 
 

@@ -1,7 +1,7 @@
 """Tests of the Maki-Ross lens solver (eyelens.lens over cpp/lens.cpp).
 
 Three kinds: verification against an independent scipy implementation written here, regression
-against the numbers of NOTES.md 4.5 / 5.5 (computed there by an independent cross-check), and
+against the numbers of docs/derivations.md D16.1, D16.2 (computed there by an independent cross-check), and
 robustness (no root, leaving the surface, bad input).
 """
 from __future__ import annotations
@@ -20,9 +20,9 @@ SIGMA = 0.49  # sigma_lens
 E_LENS = 0.1  # MPa
 TAU = 0.01  # cm (100 um)
 
-# Paper Table A2 limbus coefficients as printed. NOTES.md 4.5/5.5 computed "paper mode" with
+# Paper Table A2 limbus coefficients as printed. docs/derivations.md D16 (its paper mode used the printed l_i) computed "paper mode" with
 # these (and the sag-based z_s, full-precision a_c, b_c); geometry's paper mode re-derives them
-# exactly C1 instead, which moves Sigma by ~4e-7 (NOTES.md intro).
+# exactly C1 instead, which moves Sigma by ~4e-7 (docs/derivations.md D1.4).
 PRINTED_L = {
     "flat_cornea": (25.902, 536.827, 6900.432, -42.384, 545.984, -5042.020),
     "average": (24.847, 502.197, 6099.372, -42.384, 545.984, -5042.020),
@@ -46,7 +46,7 @@ def core_solve(surface, lens_shape, thickness, rtol=1e-12, grid=None, **opts):
 # ---------------------------------------------------------------------------------------------
 # Independent reference: scipy DOP853 + brentq, surface evaluated here in pure Python.
 def surface_jet(eye: geometry.EyeShape, l=None):
-    """(h, h', h'') of the paper's piecewise surface (NOTES.md 1.1-1.3), written independently."""
+    """(h, h', h'') of the paper's piecewise surface (docs/derivations.md D1), written independently."""
     a_c, b_c, z_s, R_s = eye.a_c, eye.b_c, eye.z_s, eye.R_s
     rc, rs = eye.r_cornea, eye.r_sclera
     l1, l2, l3, l4, l5, l6 = eye.limbus_coefficients if l is None else l
@@ -84,7 +84,7 @@ def reference_lens(jet, lens_shape, grid, r0=1e-4):
 
     kH, kg = -jet(0.0)[2], 1 / K
 
-    def start(S):  # NOTES.md 4.3 with tau' = 0
+    def start(S):  # docs/derivations.md D5.2 with tau' = 0
         A = (1 + SIGMA) * (S - 1)
         gam = 0.5 * (kg * kg - S * S * kH * kH)
         R3 = ((3 - SIGMA) * gam * S + gam * A) / 8
@@ -98,7 +98,7 @@ def reference_lens(jet, lens_shape, grid, r0=1e-4):
     sol = ivp(S, dense=True)
     C = E_LENS / (1 - SIGMA**2)
     p = np.empty_like(grid)
-    p[0] = 2 * E_LENS * TAU * (S - 1) * kH / (1 - SIGMA)  # NOTES.md 5.2
+    p[0] = 2 * E_LENS * TAU * (S - 1) * kH / (1 - SIGMA)  # docs/derivations.md D7.2
     for i, r in enumerate(grid[1:], start=1):
         T, R = sol.sol(r)
         dT, dR = rhs(r, [T, R])
@@ -143,7 +143,7 @@ def test_matches_scipy_reference_c2(reference_c2, rigid_c2):
 
 
 def test_matches_scipy_reference_paper(rigid_paper):
-    # Paper mode has h'' jumps at R = 0.5 and 0.7 (NOTES.md K1); both integrators must step
+    # Paper mode has h'' jumps at R = 0.5 and 0.7 (docs/derivations.md D1.4); both integrators must step
     # across the kinks of the right-hand side, so this is the harder of the two comparisons.
     ln = geometry.lens("average")
     S_ref, p_ref = reference_lens(surface_jet(geometry.eye("average"), PRINTED_L["average"]), ln,
@@ -168,11 +168,11 @@ def test_sigma_error_proportional_to_rtol(rigid_c2, thick100):
 
 
 # ---------------------------------------------------------------------------------------------
-# Regression against NOTES.md 4.5 and 5.5 (rigid eye, average lens, tau = 100 um, E_lens = 0.1).
+# Regression against docs/derivations.md D16.1 (rigid eye, average lens, tau = 100 um, E_lens = 0.1).
 def test_known_values_c2(rigid_c2):
     r = rigid_c2
     assert r.Sigma == pytest.approx(1.0060004539, abs=6e-11)  # 10 decimals printed
-    assert r.p0 == pytest.approx(3.0363e-5, abs=0.00005e-5)  # NOTES 5.2, 5 digits
+    assert r.p0 == pytest.approx(3.0363e-5, abs=0.00005e-5)  # docs/derivations.md D7.2, 5 digits
     assert r.p_min == pytest.approx(-3.909e-5, abs=0.0005e-5)
     assert r.s_p_min == pytest.approx(0.546, abs=5e-4)
     assert r.R[np.argmin(r.p)] == pytest.approx(0.530, abs=5e-4)
@@ -198,7 +198,7 @@ def test_known_values_paper(rigid_paper, thick100):
     assert (r.R_edge - 0.7) * 1e4 == pytest.approx(213.39, abs=0.005)
     # geometry's paper mode (exactly C1) differs only by the rounding of the printed l_i.
     exact_c1 = lens.solve_rigid(geometry.eye("average", limbus="paper"), geometry.lens("average"), thick100)
-    assert abs(exact_c1.Sigma - r.Sigma) < 5e-7  # NOTES.md: "changes the rigid Sigma by 4e-7"
+    assert abs(exact_c1.Sigma - r.Sigma) < 5e-7  # docs/derivations.md D1.4: the recomputed paper mode moves the rigid-eye Sigma by 4e-7
 
 
 def last_digit(printed: str) -> float:
@@ -212,7 +212,7 @@ def agrees(value: float, printed: str, units: float = 0.5) -> bool:
     return abs(value - float(printed)) <= units * last_digit(printed) * (1 + 1e-9)
 
 
-ETA_R_TABLE = {  # NOTES.md 4.5, eta_r in um at r = 0.1 ... 0.7
+ETA_R_TABLE = {  # docs/derivations.md D16.1, eta_r in um at r = 0.1 ... 0.7
     "r": (0.1, 0.2, 0.3, 0.4, 0.5, 0.55, 0.6, 0.65, 0.7),
     "c2": ("5.410", "6.906", "-1.492", "-31.14", "-105.83", "-160.05", "-122.59", "35.89", "214.41"),
     "paper": ("5.454", "6.993", "-1.366", "-30.98", "-105.66", "-162.07", "-125.40", "36.11", "213.39"),
@@ -221,7 +221,7 @@ ETA_R_TABLE = {  # NOTES.md 4.5, eta_r in um at r = 0.1 ... 0.7
 
 @pytest.mark.parametrize("mode", ["c2", "paper"])
 def test_eta_r_table(mode, rigid_c2, rigid_paper):
-    # 0.55 units of the last digit: NOTES rounds in two stages (see test_preset_table); here
+    # 0.55 units of the last digit: docs/derivations.md D16.1 rounds in two stages (see test_preset_table); here
     # paper-mode eta_r(0.5) = -105.65499 um is printed -105.66 (via -105.655).
     r = rigid_c2 if mode == "c2" else rigid_paper
     s, eta = np.asarray(r.s), np.asarray(r.eta_r) * 1e4
@@ -237,7 +237,7 @@ def zero_crossings(s, p):
 
 @pytest.mark.parametrize("mode,first,last", [("c2", "0.424", "0.654"), ("paper", "0.425", "0.655")])
 def test_sign_pattern(mode, first, last, rigid_c2, rigid_paper):
-    # NOTES.md 5.5: p > 0 at the centre and the edge and p < 0 on one interval of reference r.
+    # docs/derivations.md D16.1: p > 0 at the centre and the edge and p < 0 on one interval of reference r.
     # Its printed ends are the grid cells (spacing 0.001) holding the sign changes, named by
     # their left ends: C2 crossings at 0.42449 and 0.65499 are printed [0.424, 0.654].
     r = rigid_c2 if mode == "c2" else rigid_paper
@@ -249,7 +249,7 @@ def test_sign_pattern(mode, first, last, rigid_c2, rigid_paper):
     assert p[0] > 0 and p[-1] > 0
 
 
-# NOTES.md 5.5, all shapes, paper mode (printed l_i), rigid eye:
+# docs/derivations.md D16.2, all shapes, paper mode (printed l_i), rigid eye:
 # eye, lens, Sigma, p(0), min p, r(min p), p_edge, eta_r(R_lens) [um], R_e
 PRESET_TABLE = [
     ("flat_cornea", "flat", "1.010207", "5.10e-5", "-7.50e-5", "0.570", "1.25e-5", "+103.0", "0.7103"),
@@ -285,7 +285,7 @@ def test_preset_table(row):
     for value, printed in ((r.p0, p0), (p.min(), pmin), (r.p_edge, pedge)):
         assert agrees(value, printed, units=0.55), (value, printed)
     # Sign pattern: positive at the centre, negative minimum in the limbus, positive edge except
-    # for the flat sclera with the flat lens, whose edge is compressed (NOTES.md 5.5).
+    # for the flat sclera with the flat lens, whose edge is compressed (docs/derivations.md D16.2).
     assert r.p0 > 0 and p.min() < 0 and 0.5 < s[np.argmin(p)] < 0.62
     exception = (eye_name, lens_name) == ("flat_sclera", "flat")
     assert (r.p_edge < 0) == exception and (r.R_edge < 0.7) == exception
@@ -309,7 +309,7 @@ def test_constant_delta_changes_only_eta_z(rigid_c2, thick100):
 
 def test_apex_pressure_uses_the_spline_curvature(thick100):
     # delta = eps R^2 lies in the even cubic spline space (fit exact to round-off), so H''(0)
-    # = h''(0) + 2 eps; p(0) must follow NOTES.md 5.2 with that curvature, and the exact
+    # = h''(0) + 2 eps; p(0) must follow docs/derivations.md D7.2 with that curvature, and the exact
     # formula at the first grid point must continue it (p - p0 = O(r^2) ~ 1e-4 relative).
     eps = 0.05
     x = np.linspace(0, 0.95, 200)
@@ -330,7 +330,7 @@ def test_result_fields(rigid_c2):
     assert r.p[0] == r.p0
     with pytest.raises(ValueError):
         r.p[3] = 0.0  # read-only
-    # NOTES.md 5.1: the paper's FD agrees with the exact p to 3.2e-3 of max|p| in C2 mode.
+    # docs/derivations.md D7.1: the paper's FD agrees with the exact p to 3.2e-3 of max|p| in C2 mode.
     assert np.max(np.abs(r.p_fd - r.p)) <= 3.3e-3 * np.max(np.abs(r.p))
     for a in (r.R, r.T, r.eta_n, r.p, r.p_fd):
         assert np.all(np.isfinite(a))

@@ -1,4 +1,4 @@
-"""The heterogeneous Young's modulus: NOTES.md section 8 numbers, continuity, monotonicity, errors."""
+"""The heterogeneous Young's modulus: docs/derivations.md D12 numbers, continuity, monotonicity, errors."""
 import math
 
 import numpy as np
@@ -8,7 +8,7 @@ from eyelens.errors import ParameterError
 from eyelens.geometry import eye
 from eyelens.modulus import HeterogeneousModulus
 
-HALF_3DP = 5e-4  # NOTES prints three decimals
+HALF_3DP = 5e-4  # docs/derivations.md D12 prints three decimals
 PHI = np.linspace(0.0, math.pi / 2, 400001)  # 4e-6 rad steps: extrema located to ~1e-6 cm
 
 
@@ -24,17 +24,17 @@ def test_limbus_angles(E):
 
 
 def test_rho_ranges():
-    # NOTES 8 numbers are for the C2 surface; the paper-table limbus dips 4.4e-4 cm deeper.
+    # docs/derivations.md D12 numbers are for the C2 surface; the paper-table limbus dips 4.4e-4 cm deeper.
     E = HeterogeneousModulus(eye("average", limbus="c2"))
     rho_out, rho_mid = E.rho_out(PHI), E.rho_mid(PHI)
-    assert rho_out.min() == pytest.approx(1.1923, abs=5e-5)  # NOTES prints 1.1923
+    assert rho_out.min() == pytest.approx(1.1923, abs=5e-5)  # docs/derivations.md D12 prints 1.1923
     assert rho_out.max() == pytest.approx(1.31375, abs=5e-6)
     assert rho_mid.min() == pytest.approx(1.1423, abs=5e-5)
     assert rho_mid.max() == pytest.approx(1.2637, abs=5e-5)
-    # The minimum of rho_out sits at r = 0.591 on Gamma_out (NOTES 8.2).
+    # The minimum of rho_out sits at r = 0.591 on Gamma_out (docs/derivations.md D12).
     phi_min = PHI[np.argmin(rho_out)]
     assert rho_out.min() * math.cos(phi_min) == pytest.approx(0.591, abs=HALF_3DP)
-    # Along rays the outer layer is 0.0500-0.0541 cm thick (NOTES 8.3).
+    # Along rays the outer layer is 0.0500-0.0541 cm thick (docs/derivations.md D12).
     assert np.max(rho_out - rho_mid) == pytest.approx(0.0541, abs=5e-5)
 
 

@@ -1,7 +1,7 @@
 """Smoke and verification tests of the peer pipeline in bench/peer (FreeFem++ + scipy).
 
 The peer is a benchmark, not the product, but its numbers are compared with eyelens's, so its
-parts are checked against exact solutions and NOTES.md. Tests that need FreeFem++ skip cleanly
+parts are checked against exact solutions and docs/derivations.md D16 (and the exact results of D7, D8.6). Tests that need FreeFem++ skip cleanly
 when it is not on PATH. Speed is never asserted here (bench/peer_freefem.py measures it).
 """
 import sys
@@ -47,29 +47,29 @@ def test_surface_matches_eyelens_geometry(surface):
 
 # -- lens (scipy) -----------------------------------------------------------------------------
 def test_rigid_lens_reproduces_notes(rigid):
-    # NOTES.md 4.5 (C2 mode): Sigma = 1.0060004539 from DOP853 at rtol 1e-12; ours runs at
+    # docs/derivations.md D16.1 (C2 mode): Sigma = 1.0060004539 from DOP853 at rtol 1e-12; ours runs at
     # rtol 1e-10, so agreement to ~1e-9 is what the integration error allows.
     assert rigid.Sigma == pytest.approx(1.0060004539, abs=1e-9)
-    # NOTES.md 4.5: R_lens(0.7) = 0.721441, eta_r(0.55) = -160.05 um (printed to these digits).
+    # docs/derivations.md D16.1: R_lens(0.7) = 0.721441, eta_r(0.55) = -160.05 um (printed to these digits).
     assert rigid.R_edge == pytest.approx(0.721441, abs=1e-6)
     assert (rigid.R[550] - 0.55) * 1e4 == pytest.approx(-160.05, abs=0.01)
 
 
 def test_rigid_pressure_limits_are_the_closed_forms(rigid):
-    # p(0) is set from NOTES 5.2; the r = 0.001 value of the exact formula must approach it:
+    # p(0) is set from docs/derivations.md D7.2; the r = 0.001 value of the exact formula must approach it:
     # the relative slope of p near 0 is O(r^2), so 1e-5 relative at r = 1e-3 is generous.
     assert rigid.p[1] == pytest.approx(rigid.p[0], rel=1e-5)
-    # NOTES 5.3: p_edge = -s(R_e) E tau eta_r / (R (R - sigma eta_r)); exact up to the ODE error.
+    # docs/derivations.md D7.3: p_edge = -s(R_e) E tau eta_r / (R (R - sigma eta_r)); exact up to the ODE error.
     h1 = shapes.Surface(eye("average")).jet(rigid.R_edge)[1]
     s = h1 / np.sqrt(1 + h1 * h1)
     eta = rigid.R_edge - 0.7
     p_edge = -s * 0.1 * 0.01 * eta / (0.7 * (0.7 - SIGMA * eta))
     assert rigid.p[-1] == pytest.approx(p_edge, rel=1e-7)
-    assert p_edge == pytest.approx(2.6707e-5, rel=1e-4)  # NOTES 5.5, printed to 5 digits
+    assert p_edge == pytest.approx(2.6707e-5, rel=1e-4)  # docs/derivations.md D16.1, printed to 5 digits
 
 
 def test_suction_pressure_has_no_net_vertical_force(rigid):
-    # NOTES 5.4: int p R dR = 0 exactly; the trapezoid rule on the 0.001 grid leaves <= 2.1e-4.
+    # docs/derivations.md D7.4: int p R dR = 0 exactly; the trapezoid rule on the 0.001 grid leaves <= 2.1e-4.
     net = np.trapezoid(rigid.p * rigid.R, rigid.R)
     assert abs(net) / np.trapezoid(np.abs(rigid.p) * rigid.R, rigid.R) < 2.1e-4
 
@@ -91,7 +91,7 @@ def test_even_spline_is_even_for_any_data():
     R = np.linspace(0, 0.95, 300)
     y = np.sin(20 * R) * 1e-5
     sp = EvenSpline(R, y, spacing=0.04)
-    # delta'(0) = 0 as the lens series needs (NOTES 4.2); rounding in the PPoly conversion only.
+    # delta'(0) = 0 as the lens series needs (docs/derivations.md D5.1); rounding in the PPoly conversion only.
     slope = max(abs(sp.d1(x)) for x in R)
     assert abs(sp.jet(0.0)[1]) < 1e-12 * slope
     x = np.linspace(0, 0.96, 97)
@@ -134,7 +134,7 @@ def test_from_triangulation_orients_and_labels():
 # -- FreeFem eye --------------------------------------------------------------------------------
 @needs_freefem
 def test_freefem_eye_uniform_pressure_patch_test(surface, tmp_path):
-    # NOTES 6: a uniform pressure on all of Gamma_out gives u = eps0 (r, z - z_b) exactly,
+    # docs/derivations.md D8.6: a uniform pressure on all of Gamma_out gives u = eps0 (r, z - z_b) exactly,
     # eps0 = -P (1 - 2 nu)/E; P2 reproduces it to rounding on any (polygonal) mesh. Rounding
     # is amplified by the condition number of the nu = 0.49 stiffness (~1e7): 1e-9 relative.
     m = ffmesh.dev_mesh(surface, tmp_path, size=0.03)
@@ -164,13 +164,13 @@ def test_coupled_peer_on_a_coarse_mesh_reproduces_notes(surface, tmp_path):
     L = Lens(surface, shapes.Posterior(lens("average")), shapes.Thickness(Thickness.constant(100)),
              0.1, SIGMA, np.linspace(0.0, 0.7, 351), rtol=1e-9, atol=1e-12)
     res = run(L, FreeFemEye(m, tmp_path, 0.2, 0.49), surface, eps=1e-5)
-    assert res.converged and 3 <= res.iterations <= 6  # NOTES 10: 4 iterations at eps = 1e-6
+    assert res.converged and 3 <= res.iterations <= 6  # docs/derivations.md D16.3: 4 iterations at eps = 1e-6
     r, un = res.surface["r"], res.surface["u_n"]
-    # NOTES 10 (C2): 0.540 um inward at r = 0, 0.2567 um outward in the limbus, printed to 3-4
+    # docs/derivations.md D16.3 (C2): 0.540 um inward at r = 0, 0.2567 um outward in the limbus, printed to 3-4
     # digits; a 0.02 cm surface mesh is within 0.5 % of the converged values (mesh study).
     assert -un[0] * 1e4 == pytest.approx(0.540, rel=5e-3)
     assert un[(r > 0.4) & (r < 0.65)].max() * 1e4 == pytest.approx(0.2567, rel=5e-3)
-    # NOTES 5.5: coupling moves Sigma from 1.0060005 (rigid, C2) down by O(2e-5).
+    # docs/derivations.md D16.3: coupling moves Sigma from 1.0060005 (rigid, C2) down by O(2e-5).
     assert 1.00597 < res.lens.Sigma < 1.0060004
     assert np.allclose(normal_displacement(surface, r[:1], res.surface["u_r"][:1],
                                            res.surface["u_z"][:1]), un[:1])
@@ -210,4 +210,4 @@ def test_peer_and_eyelens_agree_on_a_coarse_mesh(tmp_path):
     # plus the coupling tolerance eps = 1e-5 of the fast preset on each side.
     assert a["un"] < 1e-3
     assert a["p"] < 1e-4
-    assert abs(a["Sigma"]) < 1e-6  # Sigma moves by ~2e-5 from rigid to coupled (NOTES 5.5)
+    assert abs(a["Sigma"]) < 1e-6  # Sigma moves by ~2e-5 from rigid to coupled (docs/derivations.md D16.3)

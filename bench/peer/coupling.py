@@ -2,9 +2,9 @@
 
 n = 1, 2, ...: lens on the smoothed H^{n-1} -> p^n on the lens grid -> P_out^n samples at the
 eye reference radii chi(s_j), found by inverting R = r + u_r^{n-1}(r, h(r)) on the surface
-points (NOTES.md 7) -> FreeFem++ -> u^n -> delta_i = h(r_i) + u_z - h(R_i) -> even LSQ spline
-(NOTES.md S1) -> H^n = h + delta^n. Stop when max(rel du, rel dp) < eps, tested from n = 2
-(NOTES.md S3): du over the P2 nodes (Euclidean norm per node), dp on the fixed lens grid.
+points (docs/derivations.md D9) -> FreeFem++ -> u^n -> delta_i = h(r_i) + u_z - h(R_i) -> even LSQ spline
+(docs/derivations.md D10) -> H^n = h + delta^n. Stop when max(rel du, rel dp) < eps, tested from n = 2
+(docs/derivations.md D11): du over the P2 nodes (Euclidean norm per node), dp on the fixed lens grid.
 """
 from __future__ import annotations
 

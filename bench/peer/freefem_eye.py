@@ -8,7 +8,7 @@ The load jumps from p_edge to 0 at the eye radius r_cut of the lens edge, inside
 edge. FreeFem's ``int1d`` only has fixed Gauss rules, which smear that jump (1.6e-3 of max |u_n|
 near the edge on a 0.004 cm mesh). With ``exact_jump`` (default) Python passes, for the Gauss
 points of that one edge, factors that make the rule exact for the loaded part only, as eyelens
-does by splitting the edge (NOTES.md 5.3, S13).
+does by splitting the edge (docs/derivations.md D8.4, D9).
 """
 from __future__ import annotations
 

@@ -1,10 +1,10 @@
 """The Maki-Ross lens in Python/scipy, as the paper's authors ran it (Eqs odeT, odeRl, p).
 
 Shooting on Sigma = R_lens'(0): ``solve_ivp`` (DOP853) from the cubic series start at
-r0 = 1e-4 cm (NOTES.md 4.3) and ``brentq`` on Sigma in [0.95, 1.05] for T(R_lens) = 0. The
-suction pressure is evaluated with the exact formula of NOTES.md 5.1 (T' and R_lens' taken
+r0 = 1e-4 cm (docs/derivations.md D5.2) and ``brentq`` on Sigma in [0.95, 1.05] for T(R_lens) = 0. The
+suction pressure is evaluated with the exact formula of docs/derivations.md D7.1 (T' and R_lens' taken
 from the ODE right-hand sides), with the closed-form limit 5.2 at s = 0; the paper used
-centred finite differences instead, which differ by up to 3e-3 of max|p| (NOTES.md 5.1).
+centred finite differences instead, which differ by up to 3e-3 of max|p| (docs/derivations.md D7.1).
 Lengths in cm (tau too), E_lens and p in MPa.
 """
 from __future__ import annotations
@@ -75,7 +75,7 @@ class Lens:
         return rhs
 
     def _start(self, Sigma, H2_0):
-        """Cubic series at r0 for tau'(0) = 0 (NOTES.md 4.3)."""
+        """Cubic series at r0 for tau'(0) = 0 (docs/derivations.md D5.2)."""
         sig, r = self.sigma, self.r0
         A = (1.0 + sig) * (Sigma - 1.0)
         gamma = 0.5 * (1.0 / self.g.K**2 - Sigma**2 * H2_0**2)
@@ -111,11 +111,11 @@ class Lens:
         return LensResult(self.grid.copy(), R, T, p, Sigma, R[-1], shots[0], self.calls)
 
     def _pressure(self, R, T, Sigma, delta, rhs, H2_0):
-        """Exact Eq (p), NOTES.md 5.1: p = -(1/R)[(s + R s_R) N + R s N_r / R']."""
+        """Exact Eq (p), docs/derivations.md D7.1: p = -(1/R)[(s + R s_R) N + R s N_r / R']."""
         C = self.E / (1.0 - self.sigma**2)
         p = np.empty_like(R)
         tau0 = self.tau.jet(0.0)[0]
-        p[0] = -2.0 * self.E * tau0 * (Sigma - 1.0) / (1.0 - self.sigma) * H2_0  # NOTES 5.2
+        p[0] = -2.0 * self.E * tau0 * (Sigma - 1.0) / (1.0 - self.sigma) * H2_0  # docs/derivations.md D7.2
         for j in range(1, R.size):
             r = self.grid[j]
             dR, dT = rhs(r, (R[j], T[j]))

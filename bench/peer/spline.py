@@ -1,8 +1,8 @@
-"""Even least-squares cubic spline of delta = H - h (NOTES.md S1).
+"""Even least-squares cubic spline of delta = H - h (docs/derivations.md D10.2).
 
 The data (R_i, delta_i) are mirrored to R < 0 and fitted by ``scipy.interpolate.make_lsq_spline``
 with knots every ``spacing`` cm on [-x_max, x_max]; the mirrored problem has an even solution,
-so delta'(0) = 0 as the lens series needs (NOTES.md 4.2). x_max is rounded up to a whole number
+so delta'(0) = 0 as the lens series needs (docs/derivations.md D5.1). x_max is rounded up to a whole number
 of knot intervals (0.95 -> 0.96 for 0.04 cm knots), as eyelens does. Beyond x_max the spline is
 continued by its end value (the lens never gets there).
 """
