@@ -1,31 +1,113 @@
 """Reading input files and writing results so that a crash never leaves half a result.
 
-Every reader turns a missing, unreadable or malformed file into a ParameterError naming it;
+Every reader turns a missing, unreadable, irregular (a directory, a device, a named pipe),
+oversized or malformed file into a ParameterError naming it;
 every writer stages its output beside the target and renames it into place.
 """
 from __future__ import annotations
 
 import os
 import shutil
+import stat
 import tomllib
 from pathlib import Path
 
 from .errors import ParameterError
 
 
+# Input files are small (the largest shipped one is 2.3 kB; a tabulated profile of 10^5
+# samples is ~2 MB): a larger file is a mistake, not a scene, and reading it must not take the
+# machine's memory. Only regular files are read, so /dev/zero or a named pipe cannot make a
+# reader run or wait without end.
+MAX_TOML_BYTES = 16 * 2**20
+# Scene keys nest 3 deep (lens.thickness.r = [...]), sweep files 6 ([[zip]] lens.thickness.tau =
+# {linspace = [...]}); tomllib and every reader after it recurse, so nesting is bounded before
+# anything walks it.
+MAX_DEPTH = 16
+
+_KINDS = ((stat.S_ISDIR, "a directory"), (stat.S_ISFIFO, "a named pipe"), (stat.S_ISCHR, "a character device"),
+          (stat.S_ISBLK, "a block device"), (stat.S_ISSOCK, "a socket"))
+
+
 def read_toml(path, what: str) -> dict:
     """Parse a TOML file; ``what`` names it in errors (e.g. "scene file", "--lenses")."""
-    p = Path(path)
     try:
-        return tomllib.loads(p.read_text())
-    except FileNotFoundError:
-        raise ParameterError(f"{what} {str(p)!r} does not exist") from None
-    except UnicodeDecodeError as e:
-        raise ParameterError(f"{what} {str(p)!r} is not UTF-8 text: {e.reason} at byte {e.start}") from None
-    except OSError as e:  # a directory, no permission, ...
-        raise ParameterError(f"{what} {str(p)!r} cannot be read: {e.strerror or e}") from None
+        p = Path(path)
+    except TypeError:
+        raise ParameterError(f"{what} = {path!r}: expected a file path, got {type(path).__name__}") from None
+    name = f"{what} {str(p)!r}"
+    text = _read_text(p, name)
+    try:
+        return loads(text, name)
     except tomllib.TOMLDecodeError as e:
-        raise ParameterError(f"{what} {str(p)!r} is not valid TOML: {e}") from None
+        raise ParameterError(f"{name} is not valid TOML: {e}") from None
+
+
+def loads(text: str, name: str) -> dict:
+    """tomllib.loads with nesting bounded (MAX_DEPTH); ``name`` starts the error messages.
+    A TOMLDecodeError is left to the caller (--set takes such a value as a string)."""
+    try:
+        data = tomllib.loads(text)
+    except RecursionError:  # tomllib recurses into arrays and inline tables
+        raise ParameterError(f"{name}: nested too deeply to parse; at most {MAX_DEPTH} levels of tables "
+                             "and arrays are allowed") from None
+    check_depth(data, name)
+    return data
+
+
+def check_depth(data, name: str, limit: int = MAX_DEPTH):
+    """Refuse tables and arrays nested deeper than ``limit``, naming the key path (iteratively:
+    the data may be nested thousands of levels)."""
+    stack = [("", data, 0)]
+    while stack:
+        path, v, depth = stack.pop()
+        if depth > limit:
+            shown = path if len(path) <= 60 else path[:60] + "..."
+            raise ParameterError(f"{name}: {shown} is nested {depth} levels deep (or more); at most {limit} "
+                                 "levels of tables and arrays are allowed")
+        if isinstance(v, dict):
+            stack.extend((f"{path}.{k}" if path else str(k), x, depth + 1) for k, x in v.items())
+        elif isinstance(v, list):
+            stack.extend((f"{path}[{i}]", x, depth + 1) for i, x in enumerate(v) if isinstance(x, (dict, list)))
+
+
+def _read_text(p: Path, name: str) -> str:
+    """The UTF-8 text of a regular file of at most MAX_TOML_BYTES."""
+    try:
+        st = os.stat(p)
+        _check_regular(st, name)
+        # O_NONBLOCK: should p become a named pipe after the stat, opening it does not wait.
+        fd = os.open(p, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0))
+        with os.fdopen(fd, "rb") as f:
+            _check_regular(os.fstat(f.fileno()), name)
+            data = f.read(MAX_TOML_BYTES + 1)  # bounded even where stat says 0 bytes (/proc)
+    except ParameterError:
+        raise
+    except FileNotFoundError:
+        raise ParameterError(f"{name} does not exist") from None
+    except ValueError:  # os.stat: "embedded null byte"
+        raise ParameterError(f"{name}: a file name cannot contain a NUL byte") from None
+    except OSError as e:  # no permission, a symlink loop, ...
+        raise ParameterError(f"{name} cannot be read: {e.strerror or e}") from None
+    if len(data) > MAX_TOML_BYTES:
+        raise ParameterError(f"{name} is larger than {_size(MAX_TOML_BYTES)}, the limit for input files")
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as e:
+        raise ParameterError(f"{name} is not UTF-8 text: {e.reason} at byte {e.start}") from None
+
+
+def _check_regular(st: os.stat_result, name: str):
+    if not stat.S_ISREG(st.st_mode):
+        kind = next((k for test, k in _KINDS if test(st.st_mode)), "not a file")
+        raise ParameterError(f"{name} cannot be read: not a regular file ({kind}); give a TOML file")
+    if st.st_size > MAX_TOML_BYTES:
+        raise ParameterError(f"{name} is larger than {_size(MAX_TOML_BYTES)} ({st.st_size} bytes), "
+                             "the limit for input files")
+
+
+def _size(n: int) -> str:
+    return f"{n // 2**20} MiB" if n >= 2**20 and n % 2**20 == 0 else f"{n} bytes"
 
 
 def commit_folder(stage: Path, target: Path):
