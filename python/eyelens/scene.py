@@ -13,13 +13,14 @@ from __future__ import annotations
 
 import json
 import math
+import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable
 
 from . import geometry
-from .errors import ParameterError, check_number, check_range
-from .files import read_toml
+from .errors import ParameterError, check_number, check_range, plain, show
+from .files import MAX_DEPTH, read_toml
 
 
 @dataclass(frozen=True)
@@ -44,15 +45,15 @@ def _opt_num(lo, hi, lo_open=False):
 def _int(lo, hi):
     def f(k, v):
         if isinstance(v, bool) or not isinstance(v, int):
-            raise ParameterError(f"{k} = {v!r}: expected an integer in [{lo}, {hi}]")
+            raise ParameterError(f"{k} = {show(v)}: expected an integer in [{lo}, {hi}]")
         return int(check_range(k, v, lo, hi))
     return f
 
 
 def _choice(*allowed):
     def f(k, v):
-        if v not in allowed:
-            raise ParameterError(f"{k} = {v!r}: allowed values are {allowed}")
+        if not isinstance(v, str) or v not in allowed:  # `in` on an array would compare elementwise
+            raise ParameterError(f"{k} = {show(v)}: allowed values are {allowed}")
         return v
     return f
 
@@ -64,14 +65,14 @@ def _opt_int_choice(*allowed):
         if v is None:
             return None
         if isinstance(v, bool) or not isinstance(v, int) or v not in allowed:
-            raise ParameterError(f"{k} = {v!r}: allowed values are {allowed}")
+            raise ParameterError(f"{k} = {show(v)}: allowed values are {allowed}")
         return int(v)
     return f
 
 
 def _bool(k, v):
     if not isinstance(v, bool):
-        raise ParameterError(f"{k} = {v!r}: expected true or false")
+        raise ParameterError(f"{k} = {show(v)}: expected true or false")
     return v
 
 
@@ -79,7 +80,7 @@ def _modulus(k, v):
     if v == "heterogeneous":
         return v
     if isinstance(v, str):
-        raise ParameterError(f"{k} = {v!r}: expected a modulus in MPa in (1e-09, 1e+06] or \"heterogeneous\"")
+        raise ParameterError(f"{k} = {show(v)}: expected a modulus in MPa in (1e-09, 1e+06] or \"heterogeneous\"")
     return check_range(k, v, 1e-9, 1e6, lo_open=True)
 
 
@@ -87,7 +88,7 @@ def _num_list(k, v):
     if v is None:
         return None
     if not isinstance(v, (list, tuple)):
-        raise ParameterError(f"{k} = {v!r}: expected a list of numbers")
+        raise ParameterError(f"{k} = {show(v)}: expected a list of numbers")
     return [check_number(f"{k}[{i}]", x) for i, x in enumerate(v)]
 
 
@@ -169,18 +170,50 @@ PRESETS = {
 }
 
 
-def _flatten(d: dict, prefix: str = "") -> dict:
-    out = {}
-    for k, v in d.items():
-        name = f"{prefix}{k}"
-        if isinstance(v, dict):
-            out.update(_flatten(v, name + "."))
-        else:
-            out[name] = v
+# Names under which keys are grouped (lens, lens.thickness, ...): an empty table of that name
+# is harmless, any other empty table is a key without a value or a misspelt section.
+SECTIONS = {k.name.rsplit(".", i)[0] for k in KEYS for i in range(1, k.name.count(".") + 1)}
+
+
+def _flatten(d: dict, keep_empty: bool = False) -> dict:
+    """Dotted names of the leaves of nested dicts: {"lens": {"E": 1}} -> {"lens.E": 1}.
+
+    A key containing a dot names the same leaf as the nested tables ({"lens.E": 1} is
+    {"lens": {"E": 1}}); a leaf given under two such spellings is refused, as TOML refuses a key
+    given twice, instead of one of them winning by order. ``keep_empty`` keeps empty tables as
+    leaves. Iterative, with nesting bounded: the dict may come from a notebook, thousands deep.
+    """
+    out, spelling = {}, {}
+    stack = [((), d)]
+    while stack:
+        path, v = stack.pop()
+        if isinstance(v, dict) and (v or not keep_empty or not path):
+            if len(path) >= MAX_DEPTH:
+                raise ParameterError(f"{show('.'.join(path))} is nested more than {MAX_DEPTH} levels deep; "
+                                     "scene keys have at most 3 parts")
+            stack.extend(((*path, str(k)), x) for k, x in reversed(v.items()))
+            continue
+        name = ".".join(path)
+        if name in out:
+            raise ParameterError(f"{name} is given twice, as {_spelt(spelling[name])} and as {_spelt(path)} "
+                                 "(a key with a dot in it is the same as nested tables); give it once")
+        out[name], spelling[name] = v, path
     return out
 
 
+def _spelt(path) -> str:
+    """A key path as TOML writes it: parts with a dot (or other non-bare characters) quoted."""
+    return ".".join(p if re.fullmatch(r"[A-Za-z0-9_-]+", p) else json.dumps(p) for p in path)
+
+
+def _given(d: dict) -> dict:
+    """The dotted keys set by ``d``, empty section tables ([lens] with nothing in it) dropped."""
+    flat = _flatten(d, keep_empty=True)
+    return {k: v for k, v in flat.items() if not (isinstance(v, dict) and not v and k in SECTIONS)}
+
+
 def _unflatten(flat: dict) -> dict:
+    """Nested dicts of valid dotted keys (no key is a prefix of another)."""
     out: dict = {}
     for name, v in flat.items():
         node = out
@@ -195,12 +228,17 @@ class Scene:
     """A validated simulation description. Index with dotted keys: ``scene["lens.E"]``."""
 
     def __init__(self, data: dict | None = None, **flat):
+        """``data``: nested tables and/or dotted keys, as a TOML file gives; ``flat``: dotted
+        keys that override ``data`` (as --set overrides a scene file). Within each, a key
+        spelt twice is refused. NumPy values are taken as the Python values they hold."""
+        if data is not None and not isinstance(data, dict):
+            raise ParameterError(f"scene = {show(data)}: expected a dict of scene keys, got {type(data).__name__}")
         values = {k.name: k.default for k in KEYS}
-        given = {**_flatten(data or {}), **flat}
+        given = {**_given(data or {}), **_given(flat)}
         for name, v in given.items():
             if name not in KEYS_BY_NAME:
-                raise ParameterError(f"unknown scene key {name!r}; see docs/scene.md for the keys")
-            values[name] = KEYS_BY_NAME[name].check(name, v)
+                raise ParameterError(f"unknown scene key {show(name)}; see docs/scene.md for the keys")
+            values[name] = KEYS_BY_NAME[name].check(name, plain(v))
         self._given = set(given)
         self._values = values
         self._check_consistency()
@@ -216,9 +254,8 @@ class Scene:
 
     def replace(self, **flat) -> "Scene":
         """A new scene with some dotted keys changed: ``scene.replace(**{"lens.E": 0.2})``."""
-        d = {k: v for k, v in self._values.items() if k in self._given}
-        d.update(flat)
-        return Scene(_unflatten(d))
+        # The keys stay flat: unflattening {"lens": 3, "lens.E": 0.3} would index into 3.
+        return Scene({k: v for k, v in self._values.items() if k in self._given}, **flat)
 
     def set(self, name: str, value) -> "Scene":
         return self.replace(**{name: value})
@@ -310,6 +347,11 @@ def reference_markdown() -> str:
     lines = ["# Scene keys", "",
              "Generated from `eyelens.scene.KEYS` (`python -c \"import eyelens.scene as s; print(s.reference_markdown())\"`).",
              "A scene file is TOML; dotted keys are TOML tables (`[lens]` then `E = 0.4`).",
+             "A key is given once: a quoted `\"lens.E\" = 0.4` is the same key as `[lens] E = 0.3`, and a file "
+             "(or dict) with both is refused. `--set` on the command line overrides the file; of two `--set` "
+             "with the same key the last wins.",
+             "Python callers may pass NumPy scalars, 0-d arrays and (for lists) arrays; they are checked as "
+             "the Python values they hold. Input files: docs/robustness.md (input limits).",
              "Keys marked *preset* take their value from `accuracy` when not set.", "",
              "| key | default | unit | meaning |", "|---|---|---|---|"]
     for k in KEYS:
