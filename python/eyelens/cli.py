@@ -9,22 +9,30 @@ import sys
 import tomllib
 from pathlib import Path
 
-from .errors import EyelensError, ParameterError, SolverError
+from .errors import EyelensError, ParameterError, SolverError, show
 
 EXIT_INPUT, EXIT_NOT_CONVERGED, EXIT_SOLVER = 2, 3, 4
 
 
 def parse_set(items) -> dict:
-    """``key=value`` pairs; values are TOML literals (0.4, "aitken", true), else strings."""
+    """``key=value`` pairs; values are TOML literals (0.4, "aitken", true), else strings.
+
+    A key given twice takes the last value, as command-line options do; spelling one key two
+    ways (lens.E=... and lens={E=...}) is refused by the scene, like a file that does so.
+    """
+    from .files import loads
+
     out = {}
     for item in items or []:
         if "=" not in item:
-            raise ParameterError(f"--set {item!r}: expected key=value")
-        k, v = item.split("=", 1)
+            raise ParameterError(f"--set {show(item)}: expected key=value")
+        k, v = (x.strip() for x in item.split("=", 1))
         try:
-            out[k.strip()] = tomllib.loads(f"v = {v.strip()}")["v"]
+            parsed = loads(f"v = {v}", f"--set {show(k)}")
         except tomllib.TOMLDecodeError:
-            out[k.strip()] = v.strip()
+            parsed = {}
+        # Only a whole literal counts: "0.3\nlens.nu = 0.1" must not set a second key unseen.
+        out[k] = parsed["v"] if list(parsed) == ["v"] else v
     return out
 
 
