@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import signal
 import threading
 from dataclasses import dataclass, field
@@ -38,6 +39,15 @@ INTERIOR_RATIO = 25.0    # interior_size / size
 SURFACE_CAP = 0.1        # cm; caps keep the coarsest meshes resolving the domain (~1.2 cm)
 INTERIOR_CAP = 0.25
 MAX_VERTICES = 2_000_000
+# Peak memory of a whole solve (gmsh meshing, P2 assembly, CHOLMOD factor, coupling, stresses)
+# per mesh vertex: VmHWM after the solve minus after the imports, in a fresh process
+# (bench/memory_per_vertex.py, bench/results/memory_per_vertex.md). Measured 12.8 / 13.2 /
+# 13.9 kB at 2,848 / 30,015 / 87,202 vertices (growth 1.25) and 15.2 / 14.7 / 15.1 kB at
+# 21,555 / 62,594 / 134,402 vertices (growth 1.02); gmsh alone takes 2.8-4.3 kB. The factor's
+# fill grows like log(vertices): beyond ~1e6 vertices this is an estimate, not a bound.
+BYTES_PER_VERTEX = 16_000
+MEMORY_FRACTION = 0.75   # of the available memory a solve may plan to use
+MEMORY_ENV = "EYELENS_MAX_MEMORY_GB"  # overrides the limit, in GB (1e9 bytes)
 _SPLINE_SPACING = 0.00025  # cm between spline control points at size <= 0.004 (see _build_geometry)
 _SPLINE_POINTS_PER_EDGE = 16  # coarser meshes: size / 16 apart, at most 0.002 cm
 
@@ -278,6 +288,61 @@ def _estimate_vertices(eye: EyeShape, s: _Sizes) -> float:
     return 1.3 * strip + 1.15 * area / s.interior_size**2
 
 
+def _check_cost(eye: EyeShape, s: _Sizes):
+    """Refuse, before gmsh starts, a mesh with too many vertices or whose solve would not fit
+    in memory (it would mesh for many minutes and then swap or be killed)."""
+    n_est = _estimate_vertices(eye, s)
+    if n_est > MAX_VERTICES:
+        raise ParameterError(
+            f"mesh.size = {s.size:g}: the mesh would have about {n_est:.3g} vertices, more than the "
+            f"limit {MAX_VERTICES:.0e}; increase mesh.size (or mesh.interior_size / mesh.growth)")
+    need = BYTES_PER_VERTEX * n_est
+    limit, why = memory_limit()
+    if need > limit:
+        keys = ", ".join(f"mesh.{k} = {getattr(s, k):g}" for k in ("size", "surface_size", "interior_size", "growth"))
+        raise ParameterError(
+            f"{keys}: the mesh would have about {n_est:.3g} vertices and its solve would need about "
+            f"{need / 1e9:.3g} GB, more than the {limit / 1e9:.3g} GB allowed ({why}); increase these sizes")
+
+
+def memory_limit() -> tuple[float, str]:
+    """Bytes a solve may use, and where that number comes from (for the message)."""
+    env = os.environ.get(MEMORY_ENV)
+    if env is None:
+        avail = available_memory()
+        return MEMORY_FRACTION * avail, (f"{MEMORY_FRACTION * 100:.0f} % of the {avail / 1e9:.3g} GB available; "
+                                         f"{MEMORY_ENV} sets another limit")
+    try:
+        gb = float(env)
+    except ValueError:
+        gb = math.nan
+    if not (math.isfinite(gb) and gb > 0):
+        raise ParameterError(f"{MEMORY_ENV} = {env!r}: expected a positive number of GB")
+    return gb * 1e9, f"{MEMORY_ENV} = {env}"
+
+
+def available_memory() -> float:
+    """Bytes the system can give without swapping: MemAvailable, or free pages where there is
+    no /proc, less by a cgroup's (container's) own limit."""
+    try:
+        with open("/proc/meminfo") as f:
+            avail = next(int(line.split()[1]) * 1024 for line in f if line.startswith("MemAvailable:"))
+    except (OSError, StopIteration, ValueError, IndexError):
+        avail = os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    return float(min(avail, _cgroup_headroom()))
+
+
+def _cgroup_headroom() -> float:
+    for limit, usage in (("/sys/fs/cgroup/memory.max", "/sys/fs/cgroup/memory.current"),   # cgroup v2
+                         ("/sys/fs/cgroup/memory/memory.limit_in_bytes", "/sys/fs/cgroup/memory/memory.usage_in_bytes")):
+        try:
+            with open(limit) as a, open(usage) as b:
+                return float(int(a.read()) - int(b.read()))
+        except (OSError, ValueError):  # absent, or "max" (no limit)
+            continue
+    return math.inf
+
+
 def _surface_size_at(r, eye, s: _Sizes):
     """Target size on Gamma_out at radius r: `size` in the lens zone, then a linear ramp."""
     span = max(eye.R_eye - s.lens_zone, 1e-12)
@@ -322,8 +387,9 @@ def mesh_eye(eye: EyeShape, size: float | None = DEFAULT_SIZE, *, surface_size: 
     Raises
     ------
     ParameterError
-        For sizes out of range, a mesh that would exceed ~2e6 vertices, or elements too
-        coarse for the curvature of Gamma_out (a curved triangle would be inverted).
+        For sizes out of range, a mesh that would exceed ~2e6 vertices or whose solve would
+        need more memory than :func:`memory_limit` allows (both estimated before gmsh starts),
+        or elements too coarse for the curvature of Gamma_out (a curved triangle would be inverted).
 
     Notes
     -----
@@ -337,11 +403,7 @@ def mesh_eye(eye: EyeShape, size: float | None = DEFAULT_SIZE, *, surface_size: 
     if not isinstance(curved, (bool, np.bool_)):
         raise ParameterError(f"mesh.curved = {curved!r}: expected true or false")
     s = _check_sizes(eye, size, surface_size, interior_size, lens_zone, growth, tuple(breakpoints))
-    n_est = _estimate_vertices(eye, s)
-    if n_est > MAX_VERTICES:
-        raise ParameterError(
-            f"mesh.size = {size}: the mesh would have about {n_est:.3g} vertices, more than the "
-            f"limit {MAX_VERTICES:.0e}; increase mesh.size (or mesh.interior_size / mesh.growth)")
+    _check_cost(eye, s)
     pieces = _pieces(eye, s.lens_zone, tuple(breakpoints))
     with _GMSH_LOCK:
         raw = _run_gmsh(eye, pieces, s)
