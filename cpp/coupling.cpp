@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 
@@ -154,7 +155,10 @@ CoupledSolution solve_coupled(EyeSolver& eye, const OcularSurface& h, const Lens
     std::vector<double> p_prev;
     const double omega_max = method == "anderson" ? std::min(opt.omega, 1.0) : opt.omega;
     double omega = omega_max;  // relaxation factor now (Aitken: dynamic; Anderson: its beta)
-    AndersonMixer anderson(opt.anderson_depth, omega);
+    // Only Anderson has a mixer: its beta is at most 1, while fixed and Aitken take any omega
+    // in (0, 2] (over-relaxation), which a mixer built for every method would refuse.
+    std::optional<AndersonMixer> anderson;
+    if (method == "anderson") anderson.emplace(opt.anderson_depth, omega);
     double change_min = INFINITY;
     int rejected = 0;  // halvings of the current step
     int halvings = 0;  // all halvings so far
@@ -297,10 +301,10 @@ CoupledSolution solve_coupled(EyeSolver& eye, const OcularSurface& h, const Lens
             step = omega * res;
         } else {
             omega = std::min(2 * omega, omega_max);
-            anderson.set_beta(omega);
+            anderson->set_beta(omega);
             const Eigen::VectorXd x = Eigen::Map<const Eigen::VectorXd>(u.data(), u.size());
             const Eigen::VectorXd gx = Eigen::Map<const Eigen::VectorXd>(u_tilde.data(), u_tilde.size());
-            const Eigen::VectorXd next = anderson.update(x, gx);
+            const Eigen::VectorXd next = anderson->update(x, gx);
             step = Eigen::Map<const Eigen::MatrixX2d>(next.data(), n_nodes, 2) - u;
         }
         res_prev = res;
