@@ -1,10 +1,12 @@
 """The `eyelens` command line. Errors print one line and exit non-zero, without a traceback.
 
-Exit status: 0 success, 2 bad input, 3 the coupling did not converge, 4 a solver failed.
+Exit status: 0 success, 2 bad input (including an output folder that cannot be written: full,
+read-only, no permission), 3 the coupling did not converge, 4 a solver failed.
 """
 from __future__ import annotations
 
 import argparse
+import errno
 import sys
 import tomllib
 from pathlib import Path
@@ -175,9 +177,12 @@ def _print_plots(paths):
 def cmd_fit(a):
     from . import fit, sweep as sw
 
+    overrides = parse_set(a.set)
+    catalogue = fit.load_catalogue(a.lenses)
+    fit.eye_scene(a.eye, overrides)  # bad input: its one line, before the banner
     print(f"eyelens fit: {a.lenses} on eye {a.eye} -> {a.out}", file=sys.stderr)
     with sw.executor_for(a.dask, a.workers) as ex:
-        rep = fit.fit(a.eye, a.lenses, a.out, weights=a.weights, overrides=parse_set(a.set),
+        rep = fit.fit(a.eye, catalogue, a.out, weights=a.weights, overrides=overrides,
                       executor=ex, workers=a.workers)
     for i, r in enumerate(rep.ranked, 1):
         print(f"  {i:2d}. {r.name:<24s} score {r.score:.3f}")
@@ -270,9 +275,29 @@ def main(argv=None) -> int:
     except EyelensError as e:
         print(f"eyelens: {e}", file=sys.stderr)
         return EXIT_SOLVER
+    except OSError as e:
+        if e.errno not in WRITE_ERRORS:
+            raise
+        print(f"eyelens: error: {_cannot_write(e, getattr(args, 'out', None))}", file=sys.stderr)
+        return EXIT_INPUT
     except KeyboardInterrupt:
         print("eyelens: interrupted", file=sys.stderr)
         return 130
+
+
+# Errors of writing the outputs (inputs are read by files.read_toml, which reports its own): a
+# full disk or quota, a read-only or forbidden folder, a --out below a file. An input problem as
+# far as the command is concerned: the output folder is the user's choice.
+WRITE_ERRORS = {errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EACCES, errno.EPERM, errno.ENOTDIR,
+                errno.EEXIST, errno.EISDIR, errno.ENAMETOOLONG, errno.EFBIG}
+
+
+def _cannot_write(e: OSError, out) -> str:
+    """The one line for a write error: the output folder, the file that failed when that is
+    another one, and the reason (a write on a full disk names no file)."""
+    path = out or e.filename
+    where = f" ({e.filename})" if e.filename and out and str(e.filename) != str(out) else ""
+    return f"cannot write {path}{where}: {e.strerror or e}"
 
 
 if __name__ == "__main__":
