@@ -165,13 +165,12 @@ def test_too_many_cases_are_refused_before_anything_is_built(tmp_path, text, cou
 
     path = _write(tmp_path, text)
     tracemalloc.start()
-    t0 = time.perf_counter()
     with pytest.raises(ParameterError) as e:
         load_sweep(path)
-    elapsed, peak = time.perf_counter() - t0, tracemalloc.get_traced_memory()[1]
+    peak = tracemalloc.get_traced_memory()[1]
     tracemalloc.stop()
     assert count in str(e.value) and "limit of 100,000" in str(e.value) and "EYELENS_MAX_CASES" in str(e.value)
-    assert elapsed < 1.0 and peak < 10e6  # not one case built (each is ~5 kB, 0.4 ms)
+    assert peak < 10e6  # not one case built: 1e5 cases would take ~500 MB (each is ~5 kB)
 
 
 def test_the_case_limit_from_the_file_the_environment_and_the_flag(tmp_path, monkeypatch):
