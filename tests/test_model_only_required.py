@@ -72,7 +72,7 @@ def test_no_strip_keeps_the_stresses(full):
 def test_no_fields_keeps_the_summary(full):
     r = _solve(**{"output.fields": False})
     assert not r.fields
-    drop = {"wall_s", "stages_s"}
+    drop = {"wall_s", "stages_s", "provenance"}  # timings and the UTC time vary
     assert {k: v for k, v in r.summary.items() if k not in drop} == \
         {k: v for k, v in full.summary.items() if k not in drop}
     _same_arrays(r.strip, full.strip)
