@@ -1,0 +1,273 @@
+"""Running a sweep: take its folder, find what is done, drive the lanes, write the table.
+
+A case folder appears in one atomic commit (:mod:`.case`), so a killed sweep never leaves a
+half-written case. On a rerun every case folder is verified (:mod:`.folder`): a damaged one, or
+one computed by another eyelens version or solver revision, is computed again; a folder of
+another sweep definition is refused unless asked to extend or restart it.
+"""
+from __future__ import annotations
+
+import sys
+import time
+from concurrent.futures import FIRST_COMPLETED, BrokenExecutor, Future, wait
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable, Sequence
+
+from ..errors import EyelensError, ParameterError
+from ..provenance import numbers_version
+from ..scene import Scene
+from .case import case_task, execute_case, record_failure, solve_case
+from .folder import Scan, SweepFolder, definition_difference
+from .lanes import Lane, ignore_sigpipe, lanes_for, plan, shutdown
+from .progress import CheckProgress, Progress
+from .spec import Case, Sweep
+
+
+@dataclass
+class SweepRun:
+    """What :func:`run_sweep` did."""
+
+    out: Path
+    rows: list[dict]  # the table's rows
+    computed: int  # cases run now
+    skipped: int  # cases done earlier and kept
+    elapsed_s: float
+    damaged: int = 0  # case folders found damaged (and computed again)
+    other_versions: int = 0  # cases found computed by another eyelens version or solver revision
+
+    @property
+    def failed(self) -> int:
+        return sum(r["status"] == "failed" for r in self.rows)
+
+    @property
+    def not_converged(self) -> int:
+        return sum(r["status"] == "not_converged" for r in self.rows)
+
+
+def run_sweep(sweep: Sweep | Sequence[Case], out, *, case_fn: Callable | None = None,
+              executor=None, workers: int | None = None, retry_failed: bool = False,
+              extend: bool = False, restart: bool = False, reuse_other_versions: bool = False,
+              progress: bool = True, params: Sequence[str] | None = None,
+              table_every_s: float = 0.5) -> SweepRun:
+    """Run the cases that ``out`` does not have yet and write the table.
+
+    Parameters
+    ----------
+    sweep : a :class:`Sweep`, or a list of :class:`Case` (then ``params`` names the columns).
+    out : output folder: new, empty, or a folder of this sweep (reused by reruns). A folder of
+        another sweep definition is refused unless ``extend`` or ``restart``.
+    case_fn : ``case_fn(scene) -> Result``, picklable (a module-level function); default
+        :func:`solve_case`.
+    executor : None (``workers`` local processes), ``"inline"`` (this process), a
+        ``concurrent.futures.Executor`` (one queue, everything submitted at once), or a list of
+        :class:`Lane` (one queue per worker, cases sharing a mesh kept together).
+    workers : local processes when ``executor`` is None (default: the number of cores).
+    retry_failed : rerun cases recorded as failed (normally they count as done).
+    extend : ``out`` holds another sweep definition: keep its complete cases that are in this
+        one (re-indexed), compute the rest.
+    restart : remove the case folders eyelens wrote in ``out`` and compute every case.
+    reuse_other_versions : keep cases computed by another eyelens version or solver revision
+        (normally they are computed again).
+    progress : a progress line and notices on stderr.
+    table_every_s : the table is regenerated at most this often while running, and at the end.
+    """
+    if extend and restart:
+        raise ParameterError("--extend and --restart: give one of them")
+    if not isinstance(sweep, Sweep):
+        sweep = Sweep(Scene(), list(params or []), list(sweep))
+    cases, params = sweep.cases, sweep.params
+    case_fn = case_fn or solve_case
+    ignore_sigpipe()
+    folder = SweepFolder(out)
+    folder.lock()
+    t0 = time.perf_counter()
+    try:
+        found = _adopt(folder, sweep, extend, restart, progress)
+        rows = found.rows
+        redo = _redo(found, retry_failed, reuse_other_versions, progress)
+        pending = [c for c in cases if c.id not in rows or c.id in redo]
+        bar = Progress(len(cases), len(cases) - len(pending), enabled=progress)
+        computed = 0
+        if pending:
+            lanes, own = lanes_for(executor, workers, len(pending))
+            finished = False
+            try:
+                computed = _drive(lanes, pending, case_fn, folder, rows, bar, table_every_s,
+                                  lambda: folder.write_table(params, cases, rows))
+                finished = True
+            finally:
+                if own:
+                    shutdown(lanes, abort=not finished)
+                if not finished:  # interrupted: leave the table current with what did finish
+                    folder.write_table(params, cases, rows)
+        bar.close()
+        table = folder.write_table(params, cases, rows, parquet=True)
+        return SweepRun(folder.out, table, computed, len(cases) - len(pending), time.perf_counter() - t0,
+                        len(found.damaged), len(found.other_versions))
+    finally:
+        folder.unlock()
+
+
+def _say(msg: str):
+    print(f"sweep: {msg}", file=sys.stderr, flush=True)
+
+
+def _quiet(msg: str):
+    pass
+
+
+def check_out(out, sweep: Sweep | None = None, extend: bool = False, restart: bool = False) -> str | None:
+    """Refuse (ParameterError) an output folder that :func:`run_sweep` would refuse: not new, empty
+    or a sweep's; a folder of another definition than ``sweep`` unless ``extend`` or ``restart``.
+    Returns how the definitions differ (None: the same, or no sweep yet). Changes nothing."""
+    folder = out if isinstance(out, SweepFolder) else SweepFolder(out)
+    folder.check()
+    diff = definition_difference(folder.read_sweep(), sweep) if sweep is not None and folder.has_sweep() else None
+    if diff and not (extend or restart):
+        raise ParameterError(
+            f"--out {str(folder.out)!r} holds another sweep ({diff}): give --extend to keep its cases that "
+            "are in this one, --restart to compute everything again, or name another --out")
+    return diff
+
+
+def _adopt(folder: SweepFolder, sweep: Sweep, extend: bool, restart: bool, progress: bool) -> Scan:
+    """Take the (locked) folder for ``sweep``: refuse another definition unless extending or
+    restarting, read its cases, write the definition. Nothing is changed before a refusal."""
+    say = _say if progress else _quiet
+    diff = check_out(folder, sweep, extend, restart)
+    if restart:
+        say(f"--restart: case folders of earlier runs removed: {folder.remove_cases()}")
+    check = CheckProgress(len(sweep.cases), enabled=progress)
+    found = folder.scan(sweep.cases, reposition=extend, tick=lambda: check.update(True))
+    check.close()
+    if extend and diff:
+        say(f"--extend: earlier cases kept: {len(found.rows)} ({found.moved} moved to their new index), "
+            f"cases to compute: {len(sweep.cases) - len(found.rows)}")
+    folder.write_sweep(sweep)
+    return found
+
+
+def _redo(found: Scan, retry_failed: bool, reuse_other_versions: bool, progress: bool) -> set[str]:
+    """The complete cases to compute again; says why."""
+    say = _say if progress else _quiet
+    if found.damaged:
+        say(f"damaged case folders, computed again: {len(found.damaged)} "
+            f"(the first: {next(iter(found.damaged.values()))})")
+    redo = set()
+    if found.other_versions:
+        seen = ", ".join(sorted({_version_text(v) for v in found.other_versions.values()}))
+        what = ("kept (--reuse-other-versions)" if reuse_other_versions else
+                "computed again (--reuse-other-versions keeps them)")
+        say(f"cases computed by another eyelens: {len(found.other_versions)}, by {seen}, not by this "
+            f"{_version_text(numbers_version())}: {what}")
+        redo |= set() if reuse_other_versions else set(found.other_versions)
+    if retry_failed:
+        redo |= {cid for cid, r in found.rows.items() if r["status"] == "failed"}
+    return redo
+
+
+def _version_text(v: dict) -> str:
+    return f"eyelens {v.get('eyelens')} solver revision {v.get('solver_revision')}"
+
+
+# A worker that dies is replaced. The case it was running is retried once (the death may have
+# had another cause) and then recorded as failed. Workers that keep dying with no case finished
+# anywhere in between cannot start at all: stop rather than blame every case.
+MAX_ATTEMPTS = 2
+MAX_DEATHS_WITHOUT_PROGRESS = 3
+
+
+class WorkersDying(EyelensError):
+    """Worker processes die before finishing any case (e.g. they cannot import __main__)."""
+
+
+def _drive(lanes, pending, case_fn, folder, rows, bar, table_every_s, write_table) -> int:
+    """Feed the lanes, commit rows as futures finish, steal work for idle lanes."""
+    for lane, q in zip(lanes, plan(pending, len(lanes))):
+        lane.queue = q
+    futures: dict[Future, tuple[Lane, Case]] = {}
+    out = str(folder.out)
+    computed, last_table = 0, time.perf_counter()
+    attempts: dict[str, int] = {}
+    deaths = 0  # consecutive worker deaths with no case finished in between
+
+    def submit(lane: Lane, case: Case):
+        f = lane.executor.submit(execute_case, case_fn, case_task(case), out)
+        lane.in_flight.append(case)
+        futures[f] = (lane, case)
+
+    while True:
+        for lane in lanes:
+            while len(lane.in_flight) < lane.depth:
+                case = lane.queue.popleft() if lane.queue else _steal(lanes)
+                if case is None:
+                    break
+                submit(lane, case)
+        if not futures:
+            return computed
+        done, _ = wait(list(futures), timeout=1.0, return_when=FIRST_COMPLETED)
+        if not done:
+            bar.draw()
+        for f in done:
+            entry = futures.pop(f, None)
+            if entry is None:  # a casualty of a broken lane, already requeued
+                continue
+            lane, case = entry
+            err = f.exception()
+            if isinstance(err, BrokenExecutor) and lane.factory is not None:
+                deaths += 1
+                if deaths >= MAX_DEATHS_WITHOUT_PROGRESS:
+                    raise WorkersDying(
+                        f"worker processes died {deaths} times in a row without finishing a case; they may "
+                        "not start at all (spawned workers re-import the main script: it must be a file, "
+                        "not stdin) - run with --workers 0 to see the error")
+                culprit = _lane_broke(lane, futures)
+                attempts[culprit.id] = attempts.get(culprit.id, 0) + 1
+                if attempts[culprit.id] < MAX_ATTEMPTS:
+                    lane.queue.appendleft(culprit)
+                    continue
+                case = culprit
+                row = record_failure(folder.out, case, RuntimeError(
+                    f"the worker process died while running this case, {MAX_ATTEMPTS} times (a crash in "
+                    "native code, or killed, e.g. out of memory)"), kind="WorkerDied")
+            else:
+                deaths = 0
+                lane.in_flight.remove(case)
+                row = f.result() if err is None else record_failure(folder.out, case, err)
+            rows[case.id] = row
+            computed += 1
+            bar.update(row["status"] != "failed")
+        if time.perf_counter() - last_table >= table_every_s:
+            write_table()
+            last_table = time.perf_counter()
+
+
+def _steal(lanes: list[Lane]) -> Case | None:
+    """The last case of the longest queue: the end furthest from what its lane is running."""
+    victim = max(lanes, key=lambda ln: len(ln.queue))
+    return victim.queue.pop() if victim.queue else None
+
+
+def _lane_broke(lane: Lane, futures: dict) -> Case:
+    """The lane's worker process died: forget its futures, requeue all but its oldest in-flight
+    case (the one that was running, returned), start a new worker."""
+    culprit = lane.in_flight[0]
+    for f, (ln, _) in list(futures.items()):
+        if ln is lane:
+            del futures[f]
+    lane.queue.extendleft(reversed(lane.in_flight[1:]))
+    lane.in_flight.clear()
+    lane.executor.shutdown(wait=False, cancel_futures=True)
+    lane.executor = lane.factory()
+    return culprit
+
+
+# -- reading an output folder -----------------------------------------------------------------
+def load_output(out) -> tuple[dict, list[dict]]:
+    """(sweep.json, the table's rows: the complete case folders, in case order) of an output
+    folder; rewrites the table from them, so it is current even after a crash."""
+    folder = SweepFolder(out)
+    meta = folder.read_sweep()
+    cases = [Case(c["index"], c["id"], c["params"], {}) for c in meta["cases"]]
+    return meta, folder.write_table(meta["params"], cases, folder.scan(cases).rows, parquet=True)

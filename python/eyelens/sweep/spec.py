@@ -1,0 +1,314 @@
+"""A sweep's definition: the sweep file, its ranges, the case count limit, the cases and their ids.
+
+A sweep file (TOML) names a base scene and the scene keys to vary::
+
+    description = "E_lens on the average eye"
+    base = "../baseline.toml"          # a scene file relative to this file, or an inline [base] table
+    outputs = ["S_eff_max", "p_min"]   # optional: headline outputs for --plot
+
+    [grid]                             # Cartesian product of every list
+    "lens.E" = {logspace = [0.1, 10, 9]}
+    "eye.shape" = ["average", "flat_cornea"]
+
+    [zip]                              # equal-length lists, varied together
+    "lens.K" = [0.84, 0.87, 0.90]
+    "lens.z_lens" = [-0.3857, -0.3630, -0.3405]
+
+``[[zip]]`` (an array of tables) gives several zipped groups, crossed with each other and
+with the grid. Ranges: ``{linspace = [a, b, n]}`` (n evenly spaced values from a to b) and
+``{logspace = [a, b, n]}`` (n values from a to b evenly spaced in log: the endpoints are the
+values themselves, not exponents as in numpy.logspace).
+
+Each case gets a stable id, a hash of its resolved scene, so a rerun recognises finished cases.
+"""
+from __future__ import annotations
+
+import hashlib
+import itertools
+import json
+import math
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Sequence
+
+from ..errors import ParameterError
+from ..files import read_toml
+from ..scene import KEYS_BY_NAME, Scene
+
+RANGE_KINDS = ("linspace", "logspace")
+TOP_LEVEL = ("description", "base", "grid", "zip", "outputs", "max_cases")
+
+
+@dataclass(frozen=True)
+class Case:
+    """One scene of a sweep.
+
+    Attributes
+    ----------
+    index : position in the sweep (the table's row order).
+    id : 12 hex digits of the SHA-256 of the resolved scene (see :func:`case_id`).
+    params : the swept keys and their values for this case (labels only; the scene is the truth).
+    scene : the resolved scene as a nested dict (what the case runs).
+    """
+
+    index: int
+    id: str
+    params: dict
+    scene: dict
+
+    def to_json(self) -> dict:
+        return {"index": self.index, "id": self.id, "params": self.params}
+
+
+def case_id(scene_dict: dict) -> str:
+    """Stable id of a resolved scene: equal scenes get equal ids, in any process, on any run."""
+    text = json.dumps(scene_dict, sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(text.encode()).hexdigest()[:12]
+
+
+@dataclass
+class Sweep:
+    """A validated sweep: the base scene, the swept keys and the cases (see the module doc)."""
+
+    base: Scene
+    params: list[str]
+    cases: list[Case]
+    description: str = ""
+    outputs: list[str] = field(default_factory=list)
+    source: str = ""
+
+    @staticmethod
+    def build(base: Scene | dict | None = None, grid: dict | None = None,
+              zips: Sequence[dict] | dict | None = None, description: str = "",
+              outputs: Sequence[str] = (), source: str = "",
+              max_cases: int | tuple[int, str] | None = None) -> "Sweep":
+        """Cases from a base scene, a grid ``{key: values}`` and zipped groups ``[{key: values}]``.
+
+        The number of cases is checked against ``max_cases`` (None: see :func:`case_limit`; or a
+        ``(limit, where)`` pair from it) before any value list or case is built."""
+        base = base if isinstance(base, Scene) else Scene(base or {})
+        if isinstance(zips, dict):
+            zips = [zips]
+        grid = _axes("grid", grid or {})
+        groups = [_zip_axes(f"zip[{i}]" if len(zips) > 1 else "zip", z) for i, z in enumerate(zips or [])]
+        params = list(grid) + [k for g in groups for k in g]
+        dup = sorted({k for k in params if params.count(k) > 1})
+        if dup:
+            raise ParameterError(f"sweep: key {dup[0]!r} is swept twice (in [grid] and [zip], or in two zip groups)")
+        limit = max_cases if isinstance(max_cases, tuple) else case_limit(("--max-cases", max_cases))
+        _check_count(grid, groups, limit)
+        factors = [[{k: v} for v in _values(*spec)] for k, spec in grid.items()] + [_zip_rows(g) for g in groups]
+        cases, seen = [], {}
+        for i, combo in enumerate(itertools.product(*factors) if factors else [()]):
+            params_i = {k: v for part in combo for k, v in part.items()}
+            scene = _case_scene(base, params_i)
+            d = scene.to_dict()
+            cid = case_id(d)
+            if cid in seen:
+                raise ParameterError(
+                    f"sweep: cases {seen[cid]} and {params_i} are the same scene (id {cid}); "
+                    "remove the duplicate value")
+            seen[cid] = params_i
+            cases.append(Case(i, cid, params_i, d))
+        for name in outputs:
+            if not isinstance(name, str):
+                raise ParameterError(f"sweep outputs: {name!r} is not a name of a summary number")
+        return Sweep(base, params, cases, description, list(outputs), source)
+
+    def to_json(self) -> dict:
+        return {"description": self.description, "source": self.source, "params": self.params,
+                "outputs": self.outputs, "base": self.base.to_dict(resolved=False),
+                "cases": [c.to_json() for c in self.cases]}
+
+
+def load_sweep(path, overrides: dict | None = None, max_cases: int | None = None) -> Sweep:
+    """Read and validate a sweep file; ``overrides`` (dotted keys) are applied to the base scene;
+    ``max_cases`` (``--max-cases``) overrides the file's ``max_cases`` (see :func:`case_limit`)."""
+    p = Path(path)
+    data = read_toml(p, "sweep file")
+    return sweep_from_dict(data, base_dir=p.parent, overrides=overrides, source=str(p), max_cases=max_cases)
+
+
+def sweep_from_dict(data: dict, base_dir=".", overrides: dict | None = None, source: str = "",
+                    max_cases: int | None = None) -> Sweep:
+    unknown = sorted(set(data) - set(TOP_LEVEL))
+    if unknown:
+        raise ParameterError(f"sweep file: unknown entry {unknown[0]!r}; allowed: {', '.join(TOP_LEVEL)}")
+    limit = case_limit(("--max-cases", max_cases), ("sweep max_cases", data.get("max_cases")))
+    base = data.get("base", {})
+    if isinstance(base, str):
+        base_path = Path(base_dir) / base
+        base_scene = Scene.from_toml(base_path)
+    elif isinstance(base, dict):
+        base_scene = Scene(base)
+    else:
+        raise ParameterError(f"sweep base = {base!r}: expected a scene file path or a [base] table")
+    if overrides:
+        base_scene = base_scene.replace(**overrides)
+    if "grid" not in data and "zip" not in data:
+        raise ParameterError("sweep file: nothing to vary; add a [grid] or [zip] table")
+    for name in ("grid", "zip"):
+        v = data.get(name)
+        if v is not None and not isinstance(v, (dict, list)):
+            raise ParameterError(f"sweep {name} = {v!r}: expected a table")
+    outputs = data.get("outputs", [])
+    if not isinstance(outputs, list):
+        raise ParameterError(f"sweep outputs = {outputs!r}: expected a list of summary names")
+    desc = data.get("description", "")
+    return Sweep.build(base_scene, data.get("grid"), data.get("zip"), str(desc), outputs, source, max_cases=limit)
+
+
+# -- how many cases ---------------------------------------------------------------------------
+# A case costs about 0.4 ms and 5 kB to build (its resolved scene; measured: 20,000 lens.E values
+# on the reference 2-core machine) before anything runs, and its rows (row.json read back, table
+# row) about 8 kB more once run. 100,000 cases are then about 40 s to build and 1.3 GB, and an hour
+# of computing at the best measured rate (28 cases/s, docs/sweeps.md); a million died of a
+# MemoryError at 5.6 GB. Far more sweeps above this are typos ({linspace = [0.1, 1, 1000000000]})
+# than plans, so more must be asked for.
+DEFAULT_MAX_CASES = 100_000
+MAX_CASES_ENV = "EYELENS_MAX_CASES"
+
+
+def case_limit(*given: tuple[str, object]) -> tuple[int, str]:
+    """(the largest number of cases allowed, where that limit comes from): the first of ``given``
+    ((where, value) pairs; None = not given) that is set, else $EYELENS_MAX_CASES, else
+    :data:`DEFAULT_MAX_CASES`."""
+    for where, v in given:
+        if v is not None:
+            return _positive_int(where, v), where
+    env = os.environ.get(MAX_CASES_ENV, "").strip()
+    if env:
+        try:
+            return _positive_int(MAX_CASES_ENV, int(env)), MAX_CASES_ENV
+        except ValueError:
+            raise ParameterError(f"{MAX_CASES_ENV} = {env!r}: expected a whole number >= 1") from None
+    return DEFAULT_MAX_CASES, "the default"
+
+
+def check_case_count(n: int, limit: tuple[int, str], what: str, detail: str = ""):
+    """Refuse ``n`` cases above ``limit`` (from :func:`case_limit`), naming both."""
+    top, source = limit
+    if n > top:
+        raise ParameterError(
+            f"{what}: {n:,} cases{f' ({detail})' if detail else ''} exceed the limit of {top:,} ({source}); "
+            f"to run them, raise it: max_cases = N in the file, --max-cases N or {MAX_CASES_ENV}=N")
+
+
+def _positive_int(where: str, v):
+    if v is None:
+        return None
+    if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+        raise ParameterError(f"{where} = {v!r}: expected a whole number >= 1")
+    return v
+
+
+def _check_count(grid: dict, groups: list[dict], limit: tuple[int, str]):
+    """The number of cases from the axis lengths alone (nothing is built yet)."""
+    factors = [(k, spec[2]) for k, spec in grid.items()]
+    factors += [(f"zip({', '.join(g)})", next(iter(g.values()))[2]) for g in groups]
+    n = math.prod(f for _, f in factors)
+    check_case_count(n, limit, "sweep", " x ".join(f"{k}: {f:,}" for k, f in factors))
+
+
+def _is_range(v) -> bool:
+    return isinstance(v, dict) and len(v) >= 1 and set(v) <= set(RANGE_KINDS)
+
+
+def _leaves(section: str, table: dict) -> dict:
+    """Flatten nested TOML tables (``[grid.lens] E = [...]``) but keep range tables whole."""
+    out = {}
+    for k, v in table.items():
+        name = k if not section else f"{section}.{k}"
+        if isinstance(v, dict) and not _is_range(v) and name not in KEYS_BY_NAME:
+            out.update(_leaves(name, v))
+        else:
+            out[name] = v
+    return out
+
+
+def _axes(section: str, table: dict) -> dict[str, tuple]:
+    """``{key: (where, spec, length)}``: keys and specs checked, value lists not built."""
+    if not isinstance(table, dict):
+        raise ParameterError(f"sweep [{section}]: expected a table of scene keys")
+    axes = {}
+    for key, v in _leaves("", table).items():
+        where = f"{section}.{key}"
+        if key not in KEYS_BY_NAME:
+            raise ParameterError(f"sweep {where}: unknown scene key {key!r}; see docs/scene.md for the keys")
+        axes[key] = (where, v, _length(where, v))
+    return axes
+
+
+def _zip_axes(section: str, table: dict) -> dict[str, tuple]:
+    axes = _axes(section, table)
+    if not axes:
+        raise ParameterError(f"sweep [{section}]: empty; give at least one key")
+    lengths = {k: spec[2] for k, spec in axes.items()}
+    if len(set(lengths.values())) > 1:
+        desc = ", ".join(f"{k} has {n}" for k, n in lengths.items())
+        raise ParameterError(f"sweep [{section}]: zipped lists must have equal lengths ({desc})")
+    return axes
+
+
+def _zip_rows(axes: dict[str, tuple]) -> list[dict]:
+    values = {k: _values(*spec) for k, spec in axes.items()}
+    n = next(iter(axes.values()))[2]
+    return [{k: values[k][i] for k in values} for i in range(n)]
+
+
+def _length(where: str, v) -> int:
+    """How many values ``v`` (a list or a range) gives, without building them."""
+    if _is_range(v):
+        if len(v) != 1:
+            raise ParameterError(f"sweep {where}: give one of {RANGE_KINDS}, not several")
+        kind, spec = next(iter(v.items()))
+        return _range_spec(f"{where}.{kind}", kind, spec)[2]
+    if isinstance(v, dict):
+        raise ParameterError(f"sweep {where} = {v!r}: expected a list or {{linspace|logspace = [a, b, n]}}")
+    if not isinstance(v, list):
+        raise ParameterError(f"sweep {where} = {v!r}: expected a list of values or a range")
+    if not v:
+        raise ParameterError(f"sweep {where}: empty list; give at least one value")
+    return len(v)
+
+
+def _values(where: str, v, n: int) -> list:
+    """The values of an axis already checked by :func:`_length` (``n`` of them)."""
+    if _is_range(v):
+        kind, spec = next(iter(v.items()))
+        return _range(kind, *_range_spec(f"{where}.{kind}", kind, spec))
+    return list(v)
+
+
+def _range_spec(where: str, kind: str, spec) -> tuple[float, float, int]:
+    if not isinstance(spec, list) or len(spec) != 3:
+        raise ParameterError(f"sweep {where} = {spec!r}: expected [a, b, n]")
+    a, b, n = spec
+    for name, x in (("a", a), ("b", b)):
+        if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x):
+            raise ParameterError(f"sweep {where}: {name} = {x!r} must be a finite number")
+    if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+        raise ParameterError(f"sweep {where}: n = {n!r} must be an integer >= 1")
+    if kind == "logspace" and (a <= 0 or b <= 0):
+        raise ParameterError(f"sweep {where}: a = {a}, b = {b} must be > 0 (the endpoints, not exponents)")
+    return a, b, n
+
+
+def _range(kind: str, a: float, b: float, n: int) -> list[float]:
+    if n == 1:
+        return [float(a)]
+    t = [i / (n - 1) for i in range(n)]
+    if kind == "linspace":
+        vals = [a + (b - a) * s for s in t]
+    else:
+        vals = [math.exp(math.log(a) + (math.log(b) - math.log(a)) * s) for s in t]
+    vals[0], vals[-1] = float(a), float(b)  # exact endpoints, whatever the rounding
+    return [float(f"{x:.12g}") for x in vals]  # short, reproducible values in ids and tables
+
+
+def _case_scene(base: Scene, params: dict) -> Scene:
+    try:
+        return base.replace(**params)
+    except ParameterError as e:
+        raise ParameterError(f"sweep case {params}: {e}") from None
