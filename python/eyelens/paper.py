@@ -11,16 +11,15 @@ with ``eye.limbus = "paper"`` (scenes/paper/*.toml); the baseline also runs in C
 from __future__ import annotations
 
 import csv
-import multiprocessing
 import math
 import time
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
 
 from . import folders
+from .pool import spawn_pool
 from .scene import Scene, scenes_dir
 
 SCENARIOS = ("geometry", "baseline", "material", "thickness", "shapes", "heterogeneous", "mesh")
@@ -400,8 +399,7 @@ def _run_into(out: Path, final: Path, only, workers, log) -> list[Row]:
     names = [n for n in SCENARIOS if not only or n in only]
     rows: dict[str, list[Row]] = {}
     t0 = time.perf_counter()
-    # spawn, not fork: a forked child inherits locks held by the parent's threads (gmsh, BLAS)
-    with ProcessPoolExecutor(max_workers=max(1, workers), mp_context=multiprocessing.get_context("spawn")) as ex:
+    with spawn_pool(max(1, workers)) as ex:  # spawned (see eyelens.pool); map keeps the scenario order
         for name, rs, figs, dt in ex.map(_run_one, names, [str(out)] * len(names)):
             rows[name] = [Row(**r) for r in rs]
             log(f"  {name:<14s} {dt:6.1f} s  {len(rs)} statements, figures: {', '.join(Path(f).name for f in figs)}")
