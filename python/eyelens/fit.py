@@ -313,7 +313,7 @@ def write_report(out: Path, eye_name: str, scene: Scene, cat: Catalogue, sweep: 
                  notes: list[str]) -> Path:
     """report.md, fit_criteria.png and fit_profiles.png in ``out``."""
     from . import __version__
-    from .plots.sweep import fit_criteria_figure, fit_profiles_figure
+    from .plots.fit import fit_criteria_figure, fit_profiles_figure
     from .result import Result
 
     by_name = {c.params["lens"]: c for c in sweep.cases}

@@ -8,6 +8,8 @@ neither selects a GUI backend nor touches pyplot's global state.
   heterogeneous Young's modulus.
 * :mod:`eyelens.plots.results`: the paper's Figures "standard" and "stresses" of one result.
 * :mod:`eyelens.plots.paper`: the paper's parameter studies (material, thickness, shapes, mesh).
+* :mod:`eyelens.plots.sweep`: a sweep's headline outputs against each swept parameter.
+* :mod:`eyelens.plots.fit`: a lens fit's normalised criteria and the profiles under each lens.
 """
 from pathlib import Path
 

@@ -1,4 +1,4 @@
-"""Figures of a sweep (headline outputs against the swept parameters) and of a lens fit.
+"""Figures of a sweep: the headline outputs against each swept parameter.
 
 Displacements are drawn in micrometres, stresses and pressures in MPa, lengths in cm.
 """
@@ -7,11 +7,9 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-import matplotlib
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+from . import save
 
 UM = 1e4  # cm -> um
 DEFAULT_OUTPUTS = ("S_eff_max", "p_min", "p_max", "p_edge", "un_max_inward_center",
@@ -89,8 +87,8 @@ def _param_figure(p, others, order, rows, outputs, path) -> Path:
     as_lines = len(groups) <= MAX_SERIES
     ncol = min(4, len(outputs))
     nrow = math.ceil(len(outputs) / ncol)
-    fig, axes = plt.subplots(nrow, ncol, figsize=(3.6 * ncol, 2.9 * nrow + 0.4), squeeze=False,
-                             layout="constrained")
+    fig = Figure(figsize=(3.6 * ncol, 2.9 * nrow + 0.4), layout="constrained")
+    axes = fig.subplots(nrow, ncol, squeeze=False)
     positive = not categorical and all(isinstance(v, (int, float)) and v > 0 for v in xs_all)
     logx = positive and len(xs_all) > 2 and max(xs_all) / min(xs_all) >= 50
     for ax, key in zip(axes.flat, outputs):
@@ -123,61 +121,4 @@ def _param_figure(p, others, order, rows, outputs, path) -> Path:
             fig.legend(h, lab, loc="outside lower center", ncol=min(3, len(lab)), fontsize=7, frameon=False)
     note = "" if as_lines or not others else f" ({len(groups)} combinations of the others, as points)"
     fig.suptitle(f"sweep over {p}{note}", fontsize=10)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
-
-
-# -- lens fit ---------------------------------------------------------------------------------
-def fit_criteria_figure(ranked, criteria, path) -> Path:
-    """Grouped bars: each criterion normalised by the catalogue's best (1 = best), per lens,
-    lenses in rank order; the score is the weighted mean of the bars."""
-    names = [r.name for r in ranked]
-    n, m = len(names), len(criteria)
-    fig, ax = plt.subplots(figsize=(max(6.0, 0.9 * n + 2), 3.8))
-    width = 0.8 / max(m, 1)
-    x = np.arange(n)
-    for j, c in enumerate(criteria):
-        ax.bar(x + (j - (m - 1) / 2) * width, [r.normalised.get(c, np.nan) for r in ranked], width,
-               label=label(c).split(" [")[0])
-    ax.plot(x, [r.score for r in ranked], "k_", ms=18, mew=2, label="score (weighted mean)")
-    ax.axhline(1.0, color="0.5", lw=0.8)
-    ax.set_xticks(x, names, rotation=30, ha="right", fontsize=8)
-    ax.set_ylabel("value / catalogue best")
-    ax.set_title("criteria normalised by the catalogue's best value (lower is better)", fontsize=10)
-    ax.legend(fontsize=7, ncol=2)
-    ax.grid(axis="y", alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return Path(path)
-
-
-def fit_profiles_figure(profiles: dict, path) -> Path:
-    """Suction pressure p(R) under every lens and, when the eye is elastic, the normal
-    displacement u_n(r) of the ocular surface. ``profiles[name] = (lens, surface)`` dicts."""
-    elastic = any(s and "u_n" in s for _, s in profiles.values())
-    fig, axes = plt.subplots(1, 2 if elastic else 1, figsize=(11 if elastic else 6, 3.8), squeeze=False)
-    ax = axes[0, 0]
-    for name, (lens, _) in profiles.items():
-        ax.plot(lens["R"], lens["p"], lw=1.2, label=name)
-    ax.axhline(0, color="0.5", lw=0.8)
-    ax.set_xlabel("R (deformed radial position) [cm]")
-    ax.set_ylabel("suction pressure p [MPa]")
-    ax.ticklabel_format(axis="y", style="sci", scilimits=(-3, 3))
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=7)
-    if elastic:
-        ax = axes[0, 1]
-        for name, (_, s) in profiles.items():
-            if s and "u_n" in s:
-                ax.plot(s["r"], np.asarray(s["u_n"]) * UM, lw=1.2, label=name)
-        ax.axhline(0, color="0.5", lw=0.8)
-        ax.set_xlim(0, 0.9)
-        ax.set_xlabel("r [cm]")
-        ax.set_ylabel("normal displacement u_n [µm] (outward > 0)")
-        ax.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return Path(path)
+    return save(fig, path, dpi=110)
