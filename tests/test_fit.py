@@ -6,12 +6,15 @@ function and, for real, with the shipped catalogue on the rigid eye (the lens so
 from __future__ import annotations
 
 import math
+import os
+import shutil
 import textwrap
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from eyelens import folders
 from eyelens.errors import ParameterError
 from eyelens.fit import (CRITERIA, catalogue_from_dict, eye_scene, fit, fit_sweep, load_catalogue,
                          parse_weights, rank)
@@ -150,9 +153,12 @@ def test_fit_writes_a_ranked_report(tmp_path):
     for must in ("## Ranking", "## Criteria and weights", "max(v, f) / max(best, f)", "axisymmetric",
                  "tear film", "eyelid", "conforms fully", "fit_criteria.png", "fit_profiles.png"):
         assert must in text
+    report = tmp_path / "fit" / "report"
+    assert rep.report == report / "report.md"
     for png in ("fit_criteria.png", "fit_profiles.png"):
-        assert (tmp_path / "fit" / png).stat().st_size > 10_000
-    lines = (tmp_path / "fit" / "ranking.csv").read_text().splitlines()
+        assert (report / png).stat().st_size > 10_000
+    assert folders.verify(report) is None and folders.read_manifest(report)["kind"] == "fit-report"
+    lines = (report / "ranking.csv").read_text().splitlines()
     assert len(lines) == 1 + len(cat.lenses) and lines[1].startswith(f"1,{best.name},")
     # The peak |p| and where it acts come from the lens profile.
     s = np.linspace(0, 0.7, 50)
@@ -171,8 +177,84 @@ def test_a_changed_catalogue_is_refused_unless_extended(tmp_path):
     assert rep.ranked[1].row["S_eff_max"] == pytest.approx(2e-5 * 0.4, rel=1e-12)  # the new mid lens
 
 
+def _files(folder: Path) -> dict[str, bytes]:
+    return {p.name: p.read_bytes() for p in sorted(folder.iterdir())}
+
+
+def _snapshot(path: Path):
+    return path.read_bytes() if path.is_file() else {**_files(path), "mtime": path.stat().st_mtime_ns}
+
+
+def _remove(path: Path):
+    if path.is_dir():
+        shutil.rmtree(path)
+    elif path.exists():
+        path.unlink()
+
+
+def test_the_report_is_committed_as_one_unit(tmp_path, monkeypatch):
+    """report.md, ranking.csv and the figures are one committed folder: a report that fails
+    half-way (here: in its second figure) leaves the old report whole, and no staging folder."""
+    import eyelens.plots.fit as plots_fit
+
+    out = tmp_path / "fit"
+    fit("average", CATALOGUE, out, case_fn=fake_fit_case, workers=0, progress=False)
+    old = _files(out / "report")
+    assert set(old) == {"report.md", "ranking.csv", "fit_criteria.png", "fit_profiles.png", "manifest.json"}
+
+    def broken(*a, **k):
+        raise RuntimeError("killed while drawing")
+    monkeypatch.setattr(plots_fit, "fit_profiles_figure", broken)
+    with pytest.raises(RuntimeError, match="killed while drawing"):
+        fit("average", CATALOGUE, out, case_fn=fake_fit_case, workers=0, progress=False, weights="p_edge=5")
+    assert _files(out / "report") == old
+    assert not [p.name for p in out.iterdir() if ".stage-" in p.name]
+    monkeypatch.undo()
+    fit("average", CATALOGUE, out, case_fn=fake_fit_case, workers=0, progress=False, weights="p_edge=5")
+    new = _files(out / "report")
+    assert new["ranking.csv"] != old["ranking.csv"] and folders.verify(out / "report") is None
+
+
+def test_a_report_folder_eyelens_fit_did_not_write_is_refused_before_any_lens_runs(tmp_path, capsys):
+    from eyelens.cli import main
+
+    lenses = {"soft": {"E": 0.1}, "stiff": {"E": 1.0}}
+    more = catalogue_from_dict({"lenses": {**lenses, "mid": {"E": 0.3}}})
+    out = tmp_path / "fit"
+    fit("average", catalogue_from_dict({"lenses": lenses}), out, case_fn=fake_fit_case, workers=0, progress=False)
+    (out / "report.md").write_text("my notes")  # where an older eyelens wrote its report: left alone
+    mid = next(c.id for c in fit_sweep(eye_scene("average"), more).cases if c.params["lens"] == "mid")
+    Result(scene={}, summary={}).save(tmp_path / "result")  # an eyelens folder, but not a fit report
+    for kind in ("user folder", "file", "other eyelens folder"):
+        _remove(out / "report")
+        if kind == "user folder":
+            (out / "report").mkdir()
+            (out / "report" / "mine.txt").write_text("mine")
+        elif kind == "file":
+            (out / "report").write_text("mine")
+        else:
+            shutil.copytree(tmp_path / "result", out / "report")
+        before = _snapshot(out / "report")
+        with pytest.raises(ParameterError, match="is not a report of eyelens fit: refused"):
+            fit("average", more, out, case_fn=fake_fit_case, workers=0, progress=False, extend=True)
+        assert not (out / "cases" / mid).exists(), kind  # refused before the new lens ran
+        assert _snapshot(out / "report") == before, kind
+    catalogue = tmp_path / "more.toml"
+    catalogue.write_text('[lenses.soft]\nE = 0.1\n[lenses.stiff]\nE = 1.0\n[lenses.mid]\nE = 0.3\n')
+    capsys.readouterr()
+    assert main(["fit", "--eye", "average", "--lenses", str(catalogue), "--out", str(out), "--extend",
+                 "--workers", "0"]) == 2  # the command line refuses it too, in one line, before the banner
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("eyelens: error: ") and "not a report of eyelens fit" in err[0]
+    _remove(out / "report")
+    (out / "report").mkdir()  # an empty folder is taken
+    rep = fit("average", more, out, case_fn=fake_fit_case, workers=0, progress=False, extend=True)
+    assert [r.name for r in rep.ranked] == ["soft", "mid", "stiff"] and (out / "report" / "report.md").exists()
+    assert (out / "report.md").read_text() == "my notes"
+
+
 def _ranking(out: Path) -> dict[str, dict]:
-    lines = (out / "ranking.csv").read_text().splitlines()
+    lines = (out / "report" / "ranking.csv").read_text().splitlines()
     head = lines[0].split(",")
     return {r[1]: {k: float(v) if v else None for k, v in zip(head, r) if k not in ("lens",)}
             for r in (line.split(",") for line in lines[1:])}
@@ -186,7 +268,7 @@ def test_fit_cli_every_catalogue_lens_conforms(tmp_path, model):
     code = main(["fit", "--eye", "average", "--lenses", str(CATALOGUE), "--out", str(out),
                  "--set", f"eye.model={model}", "--workers", "2"])
     assert code == 0
-    text = (out / "report.md").read_text()
+    text = (out / "report" / "report.md").read_text()
     assert "## Not ranked" not in text  # every lens conformed and converged
     assert ("rigid eye has no FE solution" in text) == (model == "rigid")
     rows = _ranking(out)

@@ -182,13 +182,11 @@ def _print_plots(paths):
 def cmd_fit(a):
     from . import fit, sweep as sw
 
-    cat = fit.load_catalogue(a.lenses)
-    spec = fit.fit_sweep(fit.eye_scene(a.eye, parse_set(a.set)), cat, a.max_cases)
-    sw.check_out(a.out, spec, a.extend, a.restart)  # before the banner and a Dask cluster
+    plan = fit.plan_fit(a.eye, a.lenses, weights=a.weights, overrides=parse_set(a.set), max_cases=a.max_cases)
+    fit.check_out(a.out, plan, a.extend, a.restart)  # before the banner and a Dask cluster
     print(f"eyelens fit: {a.lenses} on eye {a.eye} -> {a.out}", file=sys.stderr)
     with sw.executor_for(a.dask, a.workers) as ex:
-        rep = fit.fit(a.eye, cat, a.out, weights=a.weights, overrides=parse_set(a.set),
-                      executor=ex, workers=a.workers, max_cases=a.max_cases, **_resume(a))
+        rep = fit.run_fit(plan, a.out, executor=ex, workers=a.workers, **_resume(a))
     for i, r in enumerate(rep.ranked, 1):
         print(f"  {i:2d}. {r.name:<24s} score {r.score:.3f}")
     print(f"wrote {rep.report}")
