@@ -14,6 +14,8 @@ from .report import check_report, write_report
 
 @dataclass
 class FitReport:
+    """What :func:`fit` did: the ranking and where the report is."""
+
     out: Path
     report: Path  # report.md, in the report folder
     ranked: list[Ranked]

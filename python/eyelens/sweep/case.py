@@ -1,7 +1,7 @@
 """One case: run it (in a worker), make its row, commit its folder ``cases/<id>/`` in one step.
 
-Everything here runs in worker processes, which import it by qualified name: the functions
-stay at module level.
+:func:`execute_case` and the case functions run in worker processes, which import them by
+qualified name: they stay at module level. :func:`record_failure` runs in the sweep's process.
 """
 from __future__ import annotations
 

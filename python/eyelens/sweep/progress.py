@@ -1,4 +1,5 @@
-"""The progress line of a sweep on stderr: redrawn in a terminal, every 5 s otherwise."""
+"""The progress line of a sweep on stderr (cases, and the check of the case folders of a resumed
+sweep): redrawn in a terminal, every 5 s otherwise."""
 from __future__ import annotations
 
 import sys
