@@ -293,7 +293,7 @@ def _sweep_file(d: Path, values=(0.1, 0.2, 0.3), key="lens.E") -> Path:
 
 def _catalogue(d: Path) -> Path:
     p = d / "catalogue.toml"
-    p.write_text('[[lens]]\nname = "a"\nshape = "average"\n[[lens]]\nname = "b"\nshape = "steep"\n')
+    p.write_text('[lenses.a]\nshape = "average"\n[lenses.b]\nshape = "steep"\n')
     return p
 
 
