@@ -71,13 +71,23 @@ def classify_cli(p, *, expect_ok: bool) -> str:
         return "hang"
     if p.returncode < 0 or "Traceback" in p.stderr:
         return "crash"
-    if p.returncode == 2 and len(p.stderr.strip().splitlines()) == 1 and p.stderr.startswith("eyelens: error:"):
+    if p.returncode == 2 and _one_error_line(p.stderr):
         return "clear error"
     if p.returncode in (0, 3) and expect_ok:
         return "correct"
     if p.returncode in (0, 3):
         return "silent wrong"  # accepted what should have been refused
     return "crash"
+
+
+def _one_error_line(stderr: str) -> bool:
+    """Exactly one error line, the last; before it only the command's banner and progress lines
+    (a failure found after the work started, e.g. a full disk, follows them)."""
+    lines = stderr.strip().splitlines()
+    errors = [ln for ln in lines if ln.startswith("eyelens: error:")]
+    chatter = ("eyelens run:", "eyelens sweep:", "eyelens paper:", "eyelens fit:", "sweep:", "  ")
+    return (len(errors) == 1 and lines[-1] == errors[0]
+            and all(ln.startswith(chatter) for ln in lines[:-1]))
 
 
 def snapshot(root: Path) -> dict:

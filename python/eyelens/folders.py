@@ -132,7 +132,20 @@ def check_target(target, *, overwrite: bool = False, what: str = "--out", owned:
         elif _nonempty(path):
             raise ParameterError(f"{what} {raw!r} is a folder that eyelens did not write: refused, "
                                  "nothing in it was touched; name a new or empty folder")
+    _check_writable(path.parent, raw, what)
     return path
+
+
+def _check_writable(parent: Path, raw: str, what: str):
+    """Refuse before any work where the folder could not be created (a read-only file system,
+    no permission); a full disk still shows only when writing, as one line from the CLI."""
+    p = parent
+    while not p.exists() and p != p.parent:
+        p = p.parent
+    if not p.is_dir():
+        raise ParameterError(f"cannot write {raw} ({what}): {p} is a file, so no folder can be made below it")
+    if not os.access(p, os.W_OK | os.X_OK):
+        raise ParameterError(f"cannot write {raw} ({what}): {p} is read-only or not writable for this user")
 
 
 def _nonempty(path: Path) -> bool:
