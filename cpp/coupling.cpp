@@ -1,7 +1,6 @@
 #include "coupling.hpp"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <limits>
 #include <sstream>
@@ -9,14 +8,10 @@
 
 #include "anderson.hpp"
 #include "errors.hpp"
+#include "timing.hpp"
 
 namespace eyelens {
 namespace {
-
-using Clock = std::chrono::steady_clock;
-double seconds_since(Clock::time_point t0) {
-    return std::chrono::duration<double>(Clock::now() - t0).count();
-}
 
 // Linear interpolation of y(x) at xq, x strictly increasing; clamps at the ends.
 double interp(const std::vector<double>& x, const std::vector<double>& y, double xq) {

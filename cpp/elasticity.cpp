@@ -5,7 +5,6 @@
 
 #include <Eigen/CholmodSupport>
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <mutex>
@@ -15,9 +14,11 @@
 #include <unordered_map>
 
 #include "errors.hpp"
+#include "format.hpp"
 #include "p2_element.hpp"
 #include "point_locator.hpp"
 #include "quadrature.hpp"
+#include "timing.hpp"
 
 namespace eyelens {
 
@@ -26,11 +27,6 @@ Lame lame(double E, double nu) {
 }
 
 namespace {
-
-using Clock = std::chrono::steady_clock;
-double seconds_since(Clock::time_point t0) {
-    return std::chrono::duration<double>(Clock::now() - t0).count();
-}
 
 using Mat4 = Eigen::Matrix4d;
 using B4x12 = Eigen::Matrix<double, 4, 12>;
@@ -58,12 +54,6 @@ B4x12 strain_matrix(const p2::Shape& s, const p2::Mapped& m) {
         B(3, 2 * i + 1) = m.dNdx(i, 0);
     }
     return B;
-}
-
-std::string str(double v) {
-    char b[64];
-    std::snprintf(b, sizeof b, "%.17g", v);
-    return b;
 }
 
 const int kLocalEdges[3][3] = {{0, 1, 3}, {1, 2, 4}, {2, 0, 5}};
@@ -166,7 +156,7 @@ void EyeSolver::Impl::validate() {
     const double scale = (mesh.points.colwise().maxCoeff() - mesh.points.colwise().minCoeff()).norm();
     if (mesh.points.col(0).minCoeff() < -1e-12 * scale)
         throw std::invalid_argument("mesh.points: r must be >= 0 (the meridian half-plane), min r = " +
-                                    str(mesh.points.col(0).minCoeff()));
+                                    format_number(mesh.points.col(0).minCoeff()));
     if (mesh.triangles.empty()) throw std::invalid_argument("mesh.triangles: empty");
     std::vector<char> used(N, 0);
     for (size_t e = 0; e < mesh.triangles.size(); ++e) {
@@ -214,7 +204,7 @@ void EyeSolver::Impl::build_quadrature() {
             const p2::Mapped m = p2::map(X, ref[q]);
             if (!(m.detJ > 0))
                 throw std::invalid_argument("mesh.triangles[" + std::to_string(e) +
-                                            "]: clockwise or inverted element (det J = " + str(m.detJ) +
+                                            "]: clockwise or inverted element (det J = " + format_number(m.detJ) +
                                             " at a quadrature point)");
             if (!(m.x(0) > 0))
                 throw std::invalid_argument("mesh.triangles[" + std::to_string(e) +
@@ -324,9 +314,8 @@ void EyeSolver::System::factorize() {
     const auto t1 = Clock::now();
     llt.factorize(K);
     if (llt.info() != Eigen::Success)
-        throw SolverFailure("factorization",
-                            "factorization: the stiffness matrix is not positive definite (CHOLMOD failed); "
-                            "check the Dirichlet nodes and the modulus");
+        fail("factorization",
+             "the stiffness matrix is not positive definite (CHOLMOD failed); check the Dirichlet nodes and the modulus");
     factorized = true;
     t_factor = seconds_since(t1);
 }
@@ -340,7 +329,7 @@ Eigen::VectorXd EyeSolver::System::triangular_solves(const Eigen::VectorXd& f) {
     std::lock_guard<std::mutex> lock(mutex);
     Eigen::VectorXd x = llt.solve(f);
     if (llt.info() != Eigen::Success || !x.allFinite())
-        throw SolverFailure("solve", "solve: CHOLMOD triangular solves failed");
+        fail("solve", "CHOLMOD triangular solves failed");
     return x;
 }
 
@@ -354,7 +343,7 @@ std::shared_ptr<EyeSolver::System> EyeSolver::System::unfactorized_copy() const 
 }
 
 EyeSolver::EyeSolver(P2Mesh mesh, double nu, int quadrature_degree) {
-    if (!(nu >= 0 && nu < 0.5)) throw std::invalid_argument("nu = " + str(nu) + ": allowed range is [0, 0.5)");
+    if (!(nu >= 0 && nu < 0.5)) throw std::invalid_argument("nu = " + format_number(nu) + ": allowed range is [0, 0.5)");
     auto impl = std::make_shared<Impl>();
     impl->mesh = std::move(mesh);
     impl->nu = nu;
@@ -375,7 +364,7 @@ EyeSolver::~EyeSolver() = default;
 
 namespace {
 void check_modulus(double E) {
-    if (!(std::isfinite(E) && E > 0)) throw std::invalid_argument("E = " + str(E) + ": must be finite and > 0");
+    if (!(std::isfinite(E) && E > 0)) throw std::invalid_argument("E = " + format_number(E) + ": must be finite and > 0");
 }
 }  // namespace
 
@@ -416,7 +405,7 @@ void EyeSolver::set_modulus_field(const Eigen::VectorXd& E_qp) {
                                     "quadrature point (" + std::to_string(impl_->qx.rows()) + ")");
     for (Eigen::Index k = 0; k < E_qp.size(); ++k)
         if (!(std::isfinite(E_qp(k)) && E_qp(k) > 0))
-            throw std::invalid_argument("E_qp[" + std::to_string(k) + "] = " + str(E_qp(k)) +
+            throw std::invalid_argument("E_qp[" + std::to_string(k) + "] = " + format_number(E_qp(k)) +
                                         ": must be finite and > 0");
     System& sys = own_system();
     sys.homogeneous = false;
@@ -453,7 +442,7 @@ Eigen::VectorXd EyeSolver::boundary_pressure_load(const std::vector<std::array<i
                                         "] must be finite");
         if (k > 0 && !(r[k] > r[k - 1]))
             throw std::invalid_argument("pressure samples: r must be strictly increasing (r[" + std::to_string(k) +
-                                        "] = " + str(r[k]) + ")");
+                                        "] = " + format_number(r[k]) + ")");
     }
     if (std::isnan(r_cut)) throw std::invalid_argument("r_cut: must not be NaN");
     const PressureProfile prof{r, P};

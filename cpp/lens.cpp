@@ -24,27 +24,16 @@
 #include <cmath>
 #include <cstdlib>
 #include <limits>
-#include <sstream>
 #include <stdexcept>
 #include <utility>
 
 #include "errors.hpp"
+#include "format.hpp"
 
 namespace eyelens {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
-
-std::string num(double x) {
-    std::ostringstream os;
-    os.precision(10);
-    os << x;
-    return os.str();
-}
-
-[[noreturn]] void fail(const std::string& kind, const std::string& msg) {
-    throw SolverFailure(kind, kind + ": " + msg);
-}
 
 // CVodeGetReturnFlagName allocates its answer.
 std::string flag_name(int flag) {
@@ -193,7 +182,7 @@ public:
             // In CV_ONE_STEP mode CVODE's own step limit applies per call, so enforce it here.
             if (step >= max_steps_)
                 fail("integration", "more than " + std::to_string(max_steps_) + " CVODE steps for Sigma = " +
-                                        num(Sigma) + " (stopped at r = " + num(shot.r_end) + " cm)");
+                                        format_number(Sigma) + " (stopped at r = " + format_number(shot.r_end) + " cm)");
             realtype t = r0;
             const int flag = CVode(mem_, r_end, y_, &t, CV_ONE_STEP);
             shot.r_end = t;
@@ -229,10 +218,10 @@ private:
             return;
         }
         if (ode_.guard == Guard::PosteriorDomain)
-            fail("surface_domain", "the integration reached r = " + num(t) +
-                                       " cm, outside the lens posterior ellipse (r < " + num(ode_.r_posterior) + " cm)");
-        fail("integration", std::string("CVODE returned ") + flag_name(flag) + " at r = " + num(t) +
-                                " cm for Sigma = " + num(Sigma) + " (" + last_error_ + ")");
+            fail("surface_domain", "the integration reached r = " + format_number(t) +
+                                       " cm, outside the lens posterior ellipse (r < " + format_number(ode_.r_posterior) + " cm)");
+        fail("integration", std::string("CVODE returned ") + flag_name(flag) + " at r = " + format_number(t) +
+                                " cm for Sigma = " + format_number(Sigma) + " (" + last_error_ + ")");
     }
 
     void check(int flag, const char* what) {
@@ -268,11 +257,11 @@ private:
 // ---------------------------------------------------------------------------------------------
 // Input checks shared by solve_lens and shoot_lens.
 void check_options(const LensOptions& o, double R_ref) {
-    if (!(o.rtol > 0 && o.rtol <= 1e-2)) bad_input("rtol = " + num(o.rtol) + " must lie in (0, 1e-2]");
-    if (!(o.atol > 0 && o.atol <= 1e-2)) bad_input("atol = " + num(o.atol) + " must lie in (0, 1e-2]");
-    if (!(o.r0 > 0 && o.r0 <= 0.1 * R_ref)) bad_input("r0 = " + num(o.r0) + " must lie in (0, 0.1 R_lens]");
+    if (!(o.rtol > 0 && o.rtol <= 1e-2)) bad_input("rtol = " + format_number(o.rtol) + " must lie in (0, 1e-2]");
+    if (!(o.atol > 0 && o.atol <= 1e-2)) bad_input("atol = " + format_number(o.atol) + " must lie in (0, 1e-2]");
+    if (!(o.r0 > 0 && o.r0 <= 0.1 * R_ref)) bad_input("r0 = " + format_number(o.r0) + " must lie in (0, 0.1 R_lens]");
     if (!(o.sigma_lo > 0 && o.sigma_lo < o.sigma_hi && std::isfinite(o.sigma_hi)))
-        bad_input("the Sigma bracket [" + num(o.sigma_lo) + ", " + num(o.sigma_hi) + "] must satisfy 0 < lo < hi");
+        bad_input("the Sigma bracket [" + format_number(o.sigma_lo) + ", " + format_number(o.sigma_hi) + "] must satisfy 0 < lo < hi");
     if (!(o.shoot_tol > 0)) bad_input("shoot_tol must be > 0");
     if (!(o.max_surface_slope > 0)) bad_input("max_surface_slope must be > 0");
     if (o.max_shoot_iterations < 1 || o.max_bracket_expansions < 0 || o.max_steps < 1)
@@ -281,22 +270,22 @@ void check_options(const LensOptions& o, double R_ref) {
 
 void check_grid(const std::vector<double>& s, double R_ref) {
     if (s.size() < 3) bad_input("grid needs at least 3 points, got " + std::to_string(s.size()));
-    if (s.front() != 0.0) bad_input("grid must start at 0, got " + num(s.front()));
+    if (s.front() != 0.0) bad_input("grid must start at 0, got " + format_number(s.front()));
     if (!(std::fabs(s.back() - R_ref) <= 1e-12 * R_ref))
-        bad_input("grid must end at R_lens = " + num(R_ref) + ", got " + num(s.back()));
+        bad_input("grid must end at R_lens = " + format_number(R_ref) + ", got " + format_number(s.back()));
     for (size_t i = 1; i < s.size(); ++i)
         if (!(s[i] > s[i - 1])) bad_input("grid must be strictly increasing (index " + std::to_string(i) + ")");
 }
 
 void check_model(const Surface& H, const LensPosterior& g, double sigma) {
     if (!H.base) bad_input("the surface has no base OcularSurface");
-    if (!(sigma >= 0 && sigma < 0.5)) bad_input("sigma_lens = " + num(sigma) + " must lie in [0, 0.5)");
+    if (!(sigma >= 0 && sigma < 0.5)) bad_input("sigma_lens = " + format_number(sigma) + " must lie in [0, 0.5)");
     // The regular solution needs H'(0) = 0 exactly (NOTES.md 4.2).
     const double H1 = H.eval(0).d1;
-    if (!(std::fabs(H1) <= 1e-12)) bad_input("the surface must be even, H'(0) = " + num(H1));
+    if (!(std::fabs(H1) <= 1e-12)) bad_input("the surface must be even, H'(0) = " + format_number(H1));
     if (!(g.R_lens < std::sqrt(g.K * g.b)))
-        bad_input("R_lens = " + num(g.R_lens) + " lies outside the posterior ellipse (radial semi-axis " +
-                  num(std::sqrt(g.K * g.b)) + ")");
+        bad_input("R_lens = " + format_number(g.R_lens) + " lies outside the posterior ellipse (radial semi-axis " +
+                  format_number(std::sqrt(g.K * g.b)) + ")");
 }
 
 // The first R at which |H'(R)| >= slope_max (or H' is not finite), else R_eye. Near a vertical
@@ -412,14 +401,14 @@ Root brent(Fn&& f, double a, double fa, double b, double fb, double tol, double 
         b += std::fabs(d) > tol1 ? d : std::copysign(tol1, m);
         fb = f(b);
     }
-    fail("no_root", "Brent's method did not close the bracket [" + num(std::min(b, c)) + ", " + num(std::max(b, c)) +
+    fail("no_root", "Brent's method did not close the bracket [" + format_number(std::min(b, c)) + ", " + format_number(std::max(b, c)) +
                         "] in " + std::to_string(max_iter) + " iterations");
 }
 
 std::string shot_word(double f) {
     if (f == kInf) return "R_lens reached the edge of the usable surface";
     if (f == -kInf) return "the lens folded (R_lens' = 0)";
-    return "T(R_lens) = " + num(f) + " cm";
+    return "T(R_lens) = " + format_number(f) + " cm";
 }
 
 double residual_tol(const LensOptions& o, double R_ref) {
@@ -444,7 +433,7 @@ void bracket(Shooter& sh, double& lo, double& flo, double& hi, double& fhi, long
         }
     }
     if (brackets()) return;
-    const std::string where = "F(" + num(lo) + "): " + shot_word(flo) + "; F(" + num(hi) + "): " + shot_word(fhi);
+    const std::string where = "F(" + format_number(lo) + "): " + shot_word(flo) + "; F(" + format_number(hi) + "): " + shot_word(fhi);
     if (std::isinf(flo) && std::isinf(fhi))
         fail("surface_domain", "every shot left the surface domain, no Sigma bracket found; " + where);
     fail("no_root", "F(Sigma) = T(R_lens; Sigma) does not change sign after " +
@@ -461,7 +450,7 @@ struct PressureTerms {
 
 PressureTerms pressure_at(LensOde& ode, double C, double r, double T, double R) {
     double dT, dR;
-    if (!ode.rhs(r, T, R, dT, dR)) fail("surface_domain", "the solution left the surface at r = " + num(r));
+    if (!ode.rhs(r, T, R, dT, dR)) fail("surface_domain", "the solution left the surface at r = " + format_number(r));
     const Jet Hj = ode.H.eval(R);
     const Jet t = ode.tau.eval(r);
     const double w = 1 + Hj.d1 * Hj.d1;
@@ -505,7 +494,7 @@ LensShot shoot_lens(const Surface& H, const LensPosterior& g, const Thickness& t
     check_model(H, g, sigma_lens);
     check_options(opt, g.R_lens);
     if (!grid.empty()) check_grid(grid, g.R_lens);
-    if (!(Sigma > 0 && std::isfinite(Sigma))) bad_input("Sigma = " + num(Sigma) + " must be > 0");
+    if (!(Sigma > 0 && std::isfinite(Sigma))) bad_input("Sigma = " + format_number(Sigma) + " must be > 0");
     Shooter sh(H, g, tau, sigma_lens, opt);
     return sh.shoot(Sigma, grid);
 }
@@ -515,7 +504,7 @@ LensSolution solve_lens(const Surface& H, const LensPosterior& g, const Thicknes
     check_model(H, g, sigma_lens);
     check_options(opt, g.R_lens);
     check_grid(grid, g.R_lens);
-    if (!(E_lens > 0 && std::isfinite(E_lens))) bad_input("E_lens = " + num(E_lens) + " must be > 0");
+    if (!(E_lens > 0 && std::isfinite(E_lens))) bad_input("E_lens = " + format_number(E_lens) + " must be > 0");
     const double R_ref = g.R_lens;
     std::vector<double> s_grid = grid;
     s_grid.back() = R_ref;  // equal to within 1e-12 (checked); make the last output the edge itself
@@ -532,17 +521,17 @@ LensSolution solve_lens(const Surface& H, const LensPosterior& g, const Thicknes
     const double Sigma = root.x;
     if (!std::isfinite(root.f) || !std::isfinite(root.fc))
         fail("surface_domain", "no conforming lens: F(Sigma) = T(R_lens) changes sign only where the shots stop "
-                               "reaching the lens edge (Sigma = " + num(root.x) + ": " + shot_word(root.f) +
-                               "; Sigma = " + num(root.xc) + ": " + shot_word(root.fc) +
-                               "); the usable surface ends at R = " + num(sh.ode.R_steep) +
-                               " cm (|H'| >= max_surface_slope = " + num(opt.max_surface_slope) + " or R_eye = " +
-                               num(sh.ode.R_eye) + " cm)");
+                               "reaching the lens edge (Sigma = " + format_number(root.x) + ": " + shot_word(root.f) +
+                               "; Sigma = " + format_number(root.xc) + ": " + shot_word(root.fc) +
+                               "); the usable surface ends at R = " + format_number(sh.ode.R_steep) +
+                               " cm (|H'| >= max_surface_slope = " + format_number(opt.max_surface_slope) + " or R_eye = " +
+                               format_number(sh.ode.R_eye) + " cm)");
 
     // 4. The converged shot again, now with output at the grid (deterministic: same steps, same F).
     LensShot shot = sh.shoot(Sigma, s_grid);
     rhs += shot.rhs_evaluations;
     if (shot.end != ShotEnd::Reached || shot.T.size() != s_grid.size())
-        fail("integration", "the final integration at Sigma = " + num(Sigma) + " stopped at r = " + num(shot.r_end));
+        fail("integration", "the final integration at Sigma = " + format_number(Sigma) + " stopped at r = " + format_number(shot.r_end));
 
     // 5. Outputs on the grid.
     const double C = E_lens / (1 - sigma_lens * sigma_lens);
@@ -581,7 +570,7 @@ LensSolution solve_lens(const Surface& H, const LensPosterior& g, const Thicknes
 
     for (size_t i = 0; i < n; ++i)
         if (!std::isfinite(sol.p[i]) || !std::isfinite(sol.p_fd[i]) || !std::isfinite(sol.eta_z[i]))
-            fail("integration", "non-finite output at s = " + num(grid[i]) + " for Sigma = " + num(Sigma));
+            fail("integration", "non-finite output at s = " + format_number(grid[i]) + " for Sigma = " + format_number(Sigma));
     return sol;
 }
 

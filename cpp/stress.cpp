@@ -7,6 +7,7 @@
 #include <string>
 
 #include "errors.hpp"
+#include "format.hpp"
 #include "p2_element.hpp"
 #include "point_locator.hpp"
 #include "quadrature.hpp"
@@ -30,8 +31,8 @@ p2::Nodes element_nodes(const P2Mesh& m, int e) {
 
 void check_tol(double tol) {
     if (!(tol >= 0 && tol <= PointLocator::kMaxTol))
-        throw std::invalid_argument("tol = " + std::to_string(tol) + ": allowed range is [0, " +
-                                    std::to_string(PointLocator::kMaxTol) + "]");
+        throw std::invalid_argument("tol = " + format_number(tol) + ": allowed range is [0, " +
+                                    format_number(PointLocator::kMaxTol) + "]");
 }
 
 }  // namespace
@@ -81,7 +82,7 @@ Eigen::MatrixXd recover_stresses(const EyeSolver& eye, const Eigen::MatrixX2d& u
     Mass.setFromTriplets(trip.begin(), trip.end());
     Eigen::SimplicialLLT<Eigen::SparseMatrix<double>> llt(Mass);
     if (llt.info() != Eigen::Success)
-        throw SolverFailure("stress_projection", "stress_projection: the r-weighted P1 mass matrix is singular");
+        fail("stress_projection", "the r-weighted P1 mass matrix is singular");
     const Eigen::MatrixXd Sv = llt.solve(b);
 
     Eigen::MatrixXd S(N, 4);
