@@ -56,8 +56,6 @@ B4x12 strain_matrix(const p2::Shape& s, const p2::Mapped& m) {
     return B;
 }
 
-const int kLocalEdges[3][3] = {{0, 1, 3}, {1, 2, 4}, {2, 0, 5}};
-
 std::uint64_t edge_key(int a, int b) {
     if (a > b) std::swap(a, b);
     return (static_cast<std::uint64_t>(a) << 32) | static_cast<std::uint32_t>(b);
@@ -114,11 +112,7 @@ struct EyeSolver::Impl {
     mutable std::once_flag locator_once;
     mutable std::unique_ptr<PointLocator> loc;
 
-    p2::Nodes nodes(int e) const {
-        p2::Nodes X;
-        for (int i = 0; i < 6; ++i) X.row(i) = mesh.points.row(mesh.triangles[e][i]);
-        return X;
-    }
+    p2::Nodes nodes(int e) const { return element_nodes(mesh, e); }
     int dof(int e, int a) const { return 2 * mesh.triangles[e][a / 2] + a % 2; }
 
     void validate();
@@ -221,7 +215,7 @@ void EyeSolver::Impl::build_boundary() {
     for (size_t e = 0; e < mesh.triangles.size(); ++e)
         for (int l = 0; l < 3; ++l) {
             const auto& t = mesh.triangles[e];
-            auto [it, fresh] = seen.try_emplace(edge_key(t[kLocalEdges[l][0]], t[kLocalEdges[l][1]]),
+            auto [it, fresh] = seen.try_emplace(edge_key(t[p2::kEdges[l][0]], t[p2::kEdges[l][1]]),
                                                 std::array<int, 3>{static_cast<int>(e), l, 0});
             ++it->second[2];
             (void)fresh;
@@ -238,7 +232,7 @@ std::array<int, 3> EyeSolver::Impl::oriented_boundary_edge(const std::array<int,
         throw std::invalid_argument(std::string(what) + ": (" + std::to_string(ed[0]) + ", " + std::to_string(ed[1]) +
                                     ") is not a boundary edge of the mesh");
     const auto& t = mesh.triangles[it->second[0]];
-    const int* le = kLocalEdges[it->second[1]];
+    const int* le = p2::kEdges[it->second[1]];
     if (t[le[2]] != ed[2])
         throw std::invalid_argument(std::string(what) + ": mid node " + std::to_string(ed[2]) + " of edge (" +
                                     std::to_string(ed[0]) + ", " + std::to_string(ed[1]) +

@@ -12,16 +12,9 @@
 #include <memory>
 #include <vector>
 
-namespace eyelens {
+#include "p2_mesh.hpp"
 
-// Mesh as produced by eyelens.mesh: corner vertices first or not, no assumption.
-struct P2Mesh {
-    Eigen::MatrixX2d points;                        // (r, z) of every node
-    std::vector<std::array<int, 6>> triangles;      // v0 v1 v2 m01 m12 m20, counter-clockwise
-    std::vector<std::array<int, 3>> surface_edges;  // Gamma_out: (v0, v1, mid), ordered by r
-    std::vector<int> axis_nodes;                    // Gamma_in,v: u_r = 0
-    std::vector<int> bottom_nodes;                  // Gamma_in,h: u_z = 0
-};
+namespace eyelens {
 
 // Lame parameters of (E, nu) (paper Eq lame).
 struct Lame {

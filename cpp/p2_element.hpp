@@ -11,6 +11,9 @@ namespace eyelens::p2 {
 
 using Nodes = Eigen::Matrix<double, 6, 2>;   // (r, z) of the six nodes
 
+// The three edges as local nodes (vertex, vertex, mid), each in the element's direction.
+constexpr int kEdges[3][3] = {{0, 1, 3}, {1, 2, 4}, {2, 0, 5}};
+
 struct Shape {
     Eigen::Matrix<double, 6, 1> N;           // shape functions
     Eigen::Matrix<double, 6, 2> dN;          // d/dxi, d/deta

@@ -9,10 +9,12 @@
 namespace eyelens {
 namespace {
 
-p2::Nodes element_nodes(const P2Mesh& m, int e) {
-    p2::Nodes X;
-    for (int i = 0; i < 6; ++i) X.row(i) = m.points.row(m.triangles[e][i]);
-    return X;
+// Each curved edge bulges from its chord by at most |mid - chord midpoint|, and the map
+// deviates from the affine one by at most the sum of these (L_a L_b <= 1/4).
+double bulge(const p2::Nodes& X) {
+    double b = 0;
+    for (const auto& ed : p2::kEdges) b += (X.row(ed[2]) - 0.5 * (X.row(ed[0]) + X.row(ed[1]))).norm();
+    return b;
 }
 
 // Nearest point of the reference triangle to (xi, eta) in the reference metric.
@@ -36,17 +38,11 @@ PointLocator::PointLocator(const P2Mesh& mesh) : mesh_(mesh) {
     const int M = static_cast<int>(mesh.triangles.size());
     std::vector<Eigen::Vector4d> box(M);  // rmin, rmax, zmin, zmax
     diam_.resize(M);
-    static const int edge[3][3] = {{0, 1, 3}, {1, 2, 4}, {2, 0, 5}};
     for (int e = 0; e < M; ++e) {
         const p2::Nodes X = element_nodes(mesh, e);
         const Eigen::Vector2d lo = X.colwise().minCoeff(), hi = X.colwise().maxCoeff();
-        // Each curved edge bulges from its chord by at most |mid - chord midpoint|, and the
-        // map deviates from the affine one by at most the sum of these (L_a L_b <= 1/4).
-        double bulge = 0;
-        for (const auto& ed : edge)
-            bulge += (X.row(ed[2]) - 0.5 * (X.row(ed[0]) + X.row(ed[1]))).norm();
         diam_[e] = (hi - lo).norm();
-        const double pad = bulge + kMaxTol * diam_[e];
+        const double pad = bulge(X) + kMaxTol * diam_[e];
         box[e] << lo(0) - pad, hi(0) + pad, lo(1) - pad, hi(1) + pad;
     }
     double rmin = std::numeric_limits<double>::infinity(), rmax = -rmin, zmin = rmin, zmax = -rmin;
@@ -98,11 +94,8 @@ static bool near_straight_triangle(const p2::Nodes& X, const Eigen::Vector2d& ta
 bool PointLocator::try_element(int e, double r, double z, double tol, Hit& hit, double& dist) const {
     const p2::Nodes X = element_nodes(mesh_, e);
     const Eigen::Vector2d target(r, z);
-    static const int edge[3][3] = {{0, 1, 3}, {1, 2, 4}, {2, 0, 5}};
-    double bulge = 0;
-    for (const auto& ed : edge) bulge += (X.row(ed[2]) - 0.5 * (X.row(ed[0]) + X.row(ed[1]))).norm();
     // 1e-9 * diam: round-off margin, so that points on an edge are never rejected.
-    if (!near_straight_triangle(X, target, bulge + (tol + 1e-9) * diam_[e])) return false;
+    if (!near_straight_triangle(X, target, bulge(X) + (tol + 1e-9) * diam_[e])) return false;
     Eigen::Vector2d xi(1.0 / 3, 1.0 / 3);
     for (int it = 0; it < 40; ++it) {
         const p2::Shape s = p2::shape(xi(0), xi(1));

@@ -3,7 +3,7 @@
 #pragma once
 #include <vector>
 
-#include "elasticity.hpp"
+#include "p2_mesh.hpp"
 
 namespace eyelens {
 

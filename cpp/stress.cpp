@@ -23,12 +23,6 @@ Eigen::Vector4d hooke(const Eigen::Vector4d& eps, double E, double nu) {
             L.lambda * div + 2 * L.mu * eps(2), L.mu * eps(3)};
 }
 
-p2::Nodes element_nodes(const P2Mesh& m, int e) {
-    p2::Nodes X;
-    for (int i = 0; i < 6; ++i) X.row(i) = m.points.row(m.triangles[e][i]);
-    return X;
-}
-
 void check_tol(double tol) {
     if (!(tol >= 0 && tol <= PointLocator::kMaxTol))
         throw std::invalid_argument("tol = " + format_number(tol) + ": allowed range is [0, " +

@@ -1,0 +1,29 @@
+// The P2 mesh of the meridian section (r, z), lengths in cm, as produced by eyelens.mesh, and
+// the gathering of one element's nodes. No assumption on the node order (corner vertices
+// first or not).
+#pragma once
+#include <Eigen/Core>
+#include <array>
+#include <vector>
+
+#include "p2_element.hpp"
+
+namespace eyelens {
+
+struct P2Mesh {
+    Eigen::MatrixX2d points;                        // (r, z) of every node
+    std::vector<std::array<int, 6>> triangles;      // v0 v1 v2 m01 m12 m20, counter-clockwise
+    std::vector<std::array<int, 3>> surface_edges;  // Gamma_out: (v0, v1, mid), ordered by r
+    std::vector<int> axis_nodes;                    // Gamma_in,v: u_r = 0
+    std::vector<int> bottom_nodes;                  // Gamma_in,h: u_z = 0
+};
+
+// (r, z) of the six nodes of triangle t, in element order. The indices must be valid.
+inline p2::Nodes element_nodes(const Eigen::MatrixX2d& points, const std::array<int, 6>& t) {
+    p2::Nodes X;
+    for (int i = 0; i < 6; ++i) X.row(i) = points.row(t[i]);
+    return X;
+}
+inline p2::Nodes element_nodes(const P2Mesh& mesh, int e) { return element_nodes(mesh.points, mesh.triangles[e]); }
+
+}  // namespace eyelens
