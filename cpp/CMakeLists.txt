@@ -4,6 +4,10 @@ add_library(eyelens_core STATIC
   lens.cpp
   quadrature.cpp
   elasticity.cpp
+  elasticity_mesh.cpp
+  elasticity_assembly.cpp
+  elasticity_solve.cpp
+  elasticity_load.cpp
   point_locator.cpp
   stress.cpp
   coupling.cpp
