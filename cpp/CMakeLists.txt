@@ -2,6 +2,9 @@ add_library(eyelens_core STATIC
   surface.cpp
   lens_shape.cpp
   lens.cpp
+  lens_cvode.cpp
+  lens_shooting.cpp
+  lens_pressure.cpp
   quadrature.cpp
   elasticity.cpp
   elasticity_mesh.cpp
