@@ -13,6 +13,8 @@ add_library(eyelens_core STATIC
   elasticity_load.cpp
   point_locator.cpp
   stress.cpp
+  deformed_surface.cpp
+  relaxation.cpp
   coupling.cpp
   anderson.cpp
 )

@@ -1,24 +1,28 @@
-// The staggered fixed point between lens and eye (paper, "Numerical methods", steps 1-5):
-// lens on H^{n-1} -> p^n -> P_out^n -> eye solve -> u^n -> H^n = h + delta^n, until the relative
-// changes of u (L-inf over nodes) and p (L-inf on the fixed lens grid) fall below eps.
+// The staggered fixed point between lens and eye (paper, "Numerical methods", steps 1-5;
+// docs/derivations.md D11): 1. the lens on H^{n-1} -> p^n; 2. P_out^n; 3. the eye solve -> u~^n;
+// 4. the step to u^n (relaxation.hpp) and H^n = h + delta^n; 5. stop when the relative changes
+// of u (L-inf over nodes) and p (L-inf on the fixed lens grid) fall below eps. Lengths in cm,
+// pressures and moduli in MPa.
 #pragma once
 #include <Eigen/Core>
 #include <functional>
 #include <string>
 #include <vector>
 
+#include "deformed_surface.hpp"
 #include "elasticity.hpp"
 #include "lens.hpp"
+#include "relaxation.hpp"
 
 namespace eyelens {
 
 struct CouplingOptions {
     double eps = 1e-6;            // paper: 1e-6
     int max_iterations = 100;     // paper: n = 1..100 (NOTES.md S2)
-    // "none": plain fixed point (the paper's); "fixed": u <- u + omega (u~ - u); "aitken": dynamic
-    // omega; "anderson": Anderson acceleration of the map u -> u~ (anderson.hpp).
-    std::string relaxation = "none";
-    double omega = 1.0;           // fixed factor, Aitken's first one, or Anderson's mixing beta
+    // None: plain fixed point (the paper's); Fixed: u <- u + omega (u~ - u); Aitken: dynamic
+    // omega; Anderson: Anderson acceleration of the map u -> u~ (relaxation.hpp).
+    RelaxationMethod relaxation = RelaxationMethod::None;
+    double omega = 1.0;           // in (0, 2]: fixed factor, Aitken's first one, or Anderson's beta (capped at 1)
     double knot_spacing = 0.04;   // LSQ spline of delta = H - h (NOTES.md S1, K6) [cm]
     double spline_x_max = 0.95;   // fitted range of delta in R [cm]
     double divergence_factor = 1e3;  // stop when the change grows this much above its minimum
@@ -67,18 +71,14 @@ struct CoupledSolution {
 using CouplingProgress = std::function<void(int, double, double)>;
 
 // Only reads eye (const EyeSolver calls), so several threads may run it on one eye solver or on
-// views of it at other moduli (EyeSolver::at_modulus) at once.
-
+// views of it at other moduli (EyeSolver::at_modulus) at once. Throws std::invalid_argument on
+// bad options; SolverFailure "mesh" for a mesh too coarse for the spline of H (checked before
+// the first iteration), the lens's SolverFailure when it has no solution on the undeformed eye,
+// and the eye solver's. A coupling that fails otherwise returns converged = false with the
+// reason in stop_reason.
 CoupledSolution solve_coupled(const EyeSolver& eye, const OcularSurface& h, const LensPosterior& g,
                               const Thickness& tau, double E_lens, double sigma_lens,
                               const std::vector<double>& lens_grid, const LensOptions& lens_opt,
                               const CouplingOptions& opt, const CouplingProgress& progress = {});
-
-// Map the eye surface: for surface nodes sorted by r, R_i = r_i + u_r and the smoothed
-// delta_i = h(r_i) + u_z - h(R_i). Throws SolverFailure("diverged") if R_i is not increasing.
-struct SurfaceMap {
-    std::vector<double> r, R, delta;
-};
-SurfaceMap surface_map(const EyeSolver& eye, const OcularSurface& h, const Eigen::MatrixX2d& u);
 
 }  // namespace eyelens

@@ -3,30 +3,60 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <stdexcept>
+#include <string>
+
 #include "coupling.hpp"
 
 namespace py = pybind11;
 using namespace eyelens;
 
+namespace {
+
+// The scene's spelling of the method; the error names the scene key (solver.relaxation).
+RelaxationMethod relaxation_of(const std::string& name) {
+    if (const auto m = relaxation_from_name(name)) return *m;
+    throw std::invalid_argument("solver.relaxation = '" + name + "': expected one of " + relaxation_names());
+}
+
+}  // namespace
+
 void bind_coupling(py::module_& m) {
+    const CouplingOptions d{};  // every default from the C++ struct
     py::class_<CouplingOptions>(m, "CouplingOptions")
-        .def(py::init([](double eps, int max_iterations, std::string relaxation, double omega,
+        .def(py::init([](double eps, int max_iterations, const std::string& relaxation, double omega,
                          double knot_spacing, double spline_x_max, double divergence_factor,
                          int anderson_depth, int max_step_halvings, double trust_fraction,
                          int tighten_after, double min_lens_rtol, int stall_iterations) {
-                 return CouplingOptions{eps, max_iterations, std::move(relaxation), omega,
-                                        knot_spacing, spline_x_max, divergence_factor,
-                                        anderson_depth, max_step_halvings, trust_fraction,
-                                        tighten_after, min_lens_rtol, stall_iterations};
+                 CouplingOptions o;
+                 o.eps = eps;
+                 o.max_iterations = max_iterations;
+                 o.relaxation = relaxation_of(relaxation);
+                 o.omega = omega;
+                 o.knot_spacing = knot_spacing;
+                 o.spline_x_max = spline_x_max;
+                 o.divergence_factor = divergence_factor;
+                 o.anderson_depth = anderson_depth;
+                 o.max_step_halvings = max_step_halvings;
+                 o.trust_fraction = trust_fraction;
+                 o.tighten_after = tighten_after;
+                 o.min_lens_rtol = min_lens_rtol;
+                 o.stall_iterations = stall_iterations;
+                 return o;
              }),
-             py::arg("eps") = 1e-6, py::arg("max_iterations") = 100, py::arg("relaxation") = "none",
-             py::arg("omega") = 1.0, py::arg("knot_spacing") = 0.04, py::arg("spline_x_max") = 0.95,
-             py::arg("divergence_factor") = 1e3, py::arg("anderson_depth") = 20,
-             py::arg("max_step_halvings") = 12, py::arg("trust_fraction") = 0.25,
-             py::arg("tighten_after") = 10, py::arg("min_lens_rtol") = 1e-13, py::arg("stall_iterations") = 25)
+             py::arg("eps") = d.eps, py::arg("max_iterations") = d.max_iterations,
+             py::arg("relaxation") = std::string(relaxation_name(d.relaxation)), py::arg("omega") = d.omega,
+             py::arg("knot_spacing") = d.knot_spacing, py::arg("spline_x_max") = d.spline_x_max,
+             py::arg("divergence_factor") = d.divergence_factor, py::arg("anderson_depth") = d.anderson_depth,
+             py::arg("max_step_halvings") = d.max_step_halvings, py::arg("trust_fraction") = d.trust_fraction,
+             py::arg("tighten_after") = d.tighten_after, py::arg("min_lens_rtol") = d.min_lens_rtol,
+             py::arg("stall_iterations") = d.stall_iterations)
         .def_readwrite("eps", &CouplingOptions::eps)
         .def_readwrite("max_iterations", &CouplingOptions::max_iterations)
-        .def_readwrite("relaxation", &CouplingOptions::relaxation)
+        .def_property(
+            "relaxation", [](const CouplingOptions& o) { return std::string(relaxation_name(o.relaxation)); },
+            [](CouplingOptions& o, const std::string& name) { o.relaxation = relaxation_of(name); },
+            "none, fixed, aitken or anderson")
         .def_readwrite("omega", &CouplingOptions::omega)
         .def_readwrite("knot_spacing", &CouplingOptions::knot_spacing)
         .def_readwrite("spline_x_max", &CouplingOptions::spline_x_max)

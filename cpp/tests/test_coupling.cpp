@@ -64,7 +64,7 @@ struct Coupling : ::testing::Test {
 
     CoupledSolution run(const std::string& relaxation, double E_lens, double eps = 1e-8, int max_it = 100) {
         CouplingOptions opt;
-        opt.relaxation = relaxation;
+        opt.relaxation = relaxation_from_name(relaxation).value();
         opt.eps = eps;
         opt.max_iterations = max_it;
         return solve_coupled(eye, h, g, tau, E_lens, 0.49, s, lens_opt, opt);
@@ -175,10 +175,43 @@ TEST_F(Coupling, SurfaceNodesFartherApartThanTheKnotsAreAMeshFailure) {
 }
 
 TEST_F(Coupling, BadOptionsThrow) {
+    EXPECT_FALSE(relaxation_from_name("newton").has_value());
+    EXPECT_EQ(relaxation_names(), "none, fixed, aitken, anderson");
+    for (const char* m : {"none", "fixed", "aitken", "anderson"})
+        EXPECT_STREQ(relaxation_name(relaxation_from_name(m).value()), m);
     CouplingOptions opt;
-    opt.relaxation = "newton";
+    opt.relaxation = static_cast<RelaxationMethod>(7);
     EXPECT_THROW(solve_coupled(eye, h, g, tau, 0.1, 0.49, s, lens_opt, opt), std::invalid_argument);
-    opt.relaxation = "fixed";
-    opt.omega = 0;
-    EXPECT_THROW(solve_coupled(eye, h, g, tau, 0.1, 0.49, s, lens_opt, opt), std::invalid_argument);
+    opt.relaxation = RelaxationMethod::Fixed;
+    for (double omega : {0.0, -1.0, 2.5, double(NAN)}) {
+        opt.omega = omega;
+        EXPECT_THROW(solve_coupled(eye, h, g, tau, 0.1, 0.49, s, lens_opt, opt), std::invalid_argument) << omega;
+    }
+}
+
+// omega's range is (0, 2] for every method (docs/scene.md): over-relaxation for fixed, Aitken's
+// first factor, and for Anderson a mixing factor capped at 1. The Anderson mixer (beta <= 1) is
+// only built for Anderson, so omega = 1.5 must not be refused for the others.
+TEST_F(Coupling, OmegaAboveOneIsAcceptedByEveryMethod) {
+    const CoupledSolution ref = run("none", 0.1);
+    ASSERT_TRUE(ref.converged) << ref.stop_reason;
+    for (const char* m : {"none", "fixed", "aitken", "anderson"}) {
+        CouplingOptions opt;
+        opt.relaxation = relaxation_from_name(m).value();
+        opt.omega = 1.5;
+        opt.eps = 1e-8;
+        CoupledSolution sol;
+        ASSERT_NO_THROW(sol = solve_coupled(eye, h, g, tau, 0.1, 0.49, s, lens_opt, opt)) << m;
+        ASSERT_TRUE(sol.converged) << m << ": " << sol.stop_reason;
+        EXPECT_LT(max_norm(sol.u - ref.u), 1e-6 * max_norm(ref.u)) << m;
+    }
+    // Anderson's mixing is capped at 1: omega = 1.5 and 1 are the same iteration.
+    CouplingOptions a;
+    a.relaxation = RelaxationMethod::Anderson;
+    a.eps = 1e-8;
+    const CoupledSolution one = solve_coupled(eye, h, g, tau, 0.1, 0.49, s, lens_opt, a);
+    a.omega = 1.5;
+    const CoupledSolution capped = solve_coupled(eye, h, g, tau, 0.1, 0.49, s, lens_opt, a);
+    EXPECT_TRUE(one.u == capped.u);
+    EXPECT_EQ(one.iterations, capped.iterations);
 }
