@@ -246,7 +246,7 @@ def solve(scene=None, *, progress=None) -> Result:
     try:
         sol = _core.solve_coupled(model.solver, *args, lens_options(scene), coupling_options(scene), progress)
     except _core.SolverFailure as e:
-        if str(e).startswith("mesh:"):  # too few surface nodes for the spline of H: an input problem
+        if e.kind == "mesh":  # too few surface nodes for the spline of H: an input problem
             raise ParameterError(f"mesh.size = {scene['mesh.size']} with solver.knot_spacing = "
                                  f"{scene['solver.knot_spacing']}: {e}") from None
         raise SolverError(str(e)) from None
