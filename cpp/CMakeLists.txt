@@ -6,6 +6,7 @@ add_library(eyelens_core STATIC
   lens_shooting.cpp
   lens_pressure.cpp
   quadrature.cpp
+  p2_mesh.cpp
   elasticity.cpp
   elasticity_mesh.cpp
   elasticity_assembly.cpp

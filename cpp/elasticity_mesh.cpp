@@ -26,20 +26,10 @@ void EyeSolver::Impl::validate() {
         throw std::invalid_argument("mesh.points: r must be >= 0 (the meridian half-plane), min r = " +
                                     format_number(mesh.points.col(0).minCoeff()));
     if (mesh.triangles.empty()) throw std::invalid_argument("mesh.triangles: empty");
+    check_triangles(mesh.triangles, N);
     std::vector<char> used(N, 0);
-    for (size_t e = 0; e < mesh.triangles.size(); ++e) {
-        const auto& t = mesh.triangles[e];
-        for (int i = 0; i < 6; ++i) {
-            if (t[i] < 0 || t[i] >= N)
-                throw std::invalid_argument("mesh.triangles[" + std::to_string(e) + "]: node index " +
-                                            std::to_string(t[i]) + " not in [0, " + std::to_string(N) + ")");
-            for (int j = 0; j < i; ++j)
-                if (t[j] == t[i])
-                    throw std::invalid_argument("mesh.triangles[" + std::to_string(e) + "]: repeated node " +
-                                                std::to_string(t[i]));
-            used[t[i]] = 1;
-        }
-    }
+    for (const auto& t : mesh.triangles)
+        for (int k : t) used[k] = 1;
     for (Eigen::Index k = 0; k < N; ++k)
         if (!used[k])
             throw std::invalid_argument("mesh.points[" + std::to_string(k) +

@@ -33,6 +33,9 @@ inline Shape shape(double xi, double eta) {
     return s;
 }
 
+// The Jacobian d(r,z)/d(xi,eta) of the element map at one reference point: J(i, k) = d x_i / d xi_k.
+inline Eigen::Matrix2d jacobian(const Nodes& X, const Shape& s) { return X.transpose() * s.dN; }
+
 // Geometry at one reference point: position, Jacobian d(r,z)/d(xi,eta), its determinant and
 // the physical gradients of the shape functions (columns d/dr, d/dz).
 struct Mapped {
@@ -45,7 +48,7 @@ struct Mapped {
 inline Mapped map(const Nodes& X, const Shape& s) {
     Mapped m;
     m.x = X.transpose() * s.N;
-    m.J = X.transpose() * s.dN;  // J(i, k) = d x_i / d xi_k
+    m.J = jacobian(X, s);
     m.detJ = m.J.determinant();
     m.dNdx = s.dN * m.J.inverse();
     return m;

@@ -26,4 +26,16 @@ inline p2::Nodes element_nodes(const Eigen::MatrixX2d& points, const std::array<
 }
 inline p2::Nodes element_nodes(const P2Mesh& mesh, int e) { return element_nodes(mesh.points, mesh.triangles[e]); }
 
+// Every node index of triangles lies in [0, n_nodes) and no triangle repeats a node; else
+// std::invalid_argument naming the first offending triangle ("mesh.triangles[e]: ...").
+void check_triangles(const std::vector<std::array<int, 6>>& triangles, Eigen::Index n_nodes);
+
+// det d(r, z)/d(xi, eta) of the isoparametric map of every triangle (rows) at every reference
+// point (xi, eta) (columns): positive everywhere on a valid curved element, and integrated
+// over the reference triangle it is the element's area [cm^2]. Checks the triangles as
+// check_triangles does.
+Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> jacobian_determinants(
+    const Eigen::MatrixX2d& points, const std::vector<std::array<int, 6>>& triangles,
+    const std::vector<std::array<double, 2>>& xi);
+
 }  // namespace eyelens

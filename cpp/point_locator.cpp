@@ -99,7 +99,7 @@ bool PointLocator::try_element(int e, double r, double z, double tol, Hit& hit, 
     Eigen::Vector2d xi(1.0 / 3, 1.0 / 3);
     for (int it = 0; it < 40; ++it) {
         const p2::Shape s = p2::shape(xi(0), xi(1));
-        const Eigen::Matrix2d J = X.transpose() * s.dN;
+        const Eigen::Matrix2d J = p2::jacobian(X, s);
         if (!(std::fabs(J.determinant()) > 0)) return false;
         const Eigen::Vector2d d = J.inverse() * (target - X.transpose() * s.N);
         xi += d;

@@ -1,5 +1,6 @@
 """What the bindings of eyelens._core promise beyond conversions: SolverFailure carries the C++
-failure's kind, and CouplingOptions takes its defaults and its relaxation names from the C++ core.
+failure's kind, CouplingOptions takes its defaults and its relaxation names from the C++ core,
+and the P2 element maps the mesh checks with are the core's.
 """
 import numpy as np
 import pytest
@@ -7,6 +8,7 @@ import pytest
 import eyelens
 from eyelens import _core, geometry, pipeline
 from eyelens.errors import ParameterError
+from eyelens.mesh import mesh_eye
 from eyelens.scene import Scene
 
 FAST = {"output.strip": False, "output.stresses": False, "output.fields": False}
@@ -80,3 +82,38 @@ def test_coupling_options_defaults_are_the_documented_ones():
 def test_omega_above_one_is_accepted_where_it_means_over_relaxation(method):
     r = eyelens.solve(Scene({}, **FAST, **{"accuracy": "fast", "solver.relaxation": method, "solver.omega": 1.5}))
     assert r.converged, r["stop_reason"]
+
+
+# -- P2 element maps -----------------------------------------------------------------------------
+def _det_reference(points, tri, xi):
+    """det J of the 6-node map, written out independently of cpp/p2_element.hpp."""
+    x, y = xi[:, 0], xi[:, 1]
+    l0 = 1.0 - x - y
+    # Nodes v0 v1 v2 m01 m12 m20; N_vi = l_i (2 l_i - 1), N_mij = 4 l_i l_j.
+    dx = np.stack([1 - 4 * l0, 4 * x - 1, 0 * x, 4 * (l0 - x), 4 * y, -4 * y], axis=1)
+    dy = np.stack([1 - 4 * l0, 0 * x, 4 * y - 1, -4 * x, 4 * x, 4 * (l0 - y)], axis=1)
+    X = points[tri]                                   # (M, 6, 2)
+    a, b = np.einsum("mnc,qn->mqc", X, dx), np.einsum("mnc,qn->mqc", X, dy)
+    return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+
+
+def test_jacobian_determinants_are_the_p2_map():
+    m = mesh_eye(geometry.eye("average"), 0.02)
+    xi = np.array([[1 / 3, 1 / 3], [0.1, 0.7], [0.0, 0.0], [1.0, 0.0], [0.0, 1.0], [0.5, 0.5]])
+    det = _core.p2_jacobian_determinants(m.points, m.triangles, xi)
+    assert det.shape == (m.n_triangles, len(xi)) and det.flags.c_contiguous
+    ref = _det_reference(m.points, m.triangles, xi)
+    assert np.max(np.abs(det - ref)) <= 1e-14 * np.max(np.abs(ref))
+    assert np.array_equal(m.jacobian(xi), det)
+
+
+def test_jacobian_determinants_refuse_bad_input():
+    pts = np.array([[0, 0], [1, 0], [0, 1], [0.5, 0], [0.5, 0.5], [0, 0.5]], dtype=float)
+    tri = np.arange(6)[None, :]
+    assert _core.p2_jacobian_determinants(pts, tri, [[0.2, 0.2]])[0, 0] == pytest.approx(1.0)
+    with pytest.raises(ValueError, match=r"mesh\.triangles\[0\]: node index 6 not in \[0, 6\)"):
+        _core.p2_jacobian_determinants(pts, tri + 1, [[0.2, 0.2]])
+    with pytest.raises(ValueError, match=r"xi: expected an \(n, 2\) float array of \(xi, eta\)"):
+        _core.p2_jacobian_determinants(pts, tri, [0.2, 0.2])
+    with pytest.raises(ValueError, match=r"triangles: expected an \(n, 6\) integer array"):
+        _core.p2_jacobian_determinants(pts, tri[:, :3], [[0.2, 0.2]])

@@ -1,4 +1,5 @@
-// Bindings of the axisymmetric eye: P2Mesh, EyeSolver, stress recovery and point evaluation.
+// Bindings of the axisymmetric eye: P2Mesh and its element maps, EyeSolver, stress recovery and
+// point evaluation.
 // Only conversions and shape checks live here. Calls that run long in C++ release the GIL (after
 // their arguments are converted), so Python threads overlap there; EyeSolver's header says which
 // calls may run concurrently.
@@ -48,9 +49,9 @@ std::vector<int> list_of(const IntArr& a, const char* name) {
     return out;
 }
 
-Eigen::MatrixX2d points_of(const DblArr& a, const char* name) {
+Eigen::MatrixX2d points_of(const DblArr& a, const char* name, const char* what = "(r, z)") {
     if (a.ndim() != 2 || a.shape(1) != 2)
-        throw std::invalid_argument(std::string(name) + ": expected an (n, 2) float array of (r, z)");
+        throw std::invalid_argument(std::string(name) + ": expected an (n, 2) float array of " + what);
     Eigen::MatrixX2d out(a.shape(0), 2);
     auto v = a.unchecked<2>();
     for (py::ssize_t i = 0; i < a.shape(0); ++i) out.row(i) << v(i, 0), v(i, 1);
@@ -149,4 +150,16 @@ void bind_eye(py::module_& m) {
           py::arg("eye"), py::arg("u"), py::arg("points"), py::arg("E_points") = Eigen::VectorXd(),
           py::arg("tol") = 1e-6);
     m.def("von_mises", &von_mises, py::arg("S"));
+    m.def("p2_jacobian_determinants",
+          [](const DblArr& points, const IntArr& triangles, const DblArr& xi) {
+              const Eigen::MatrixX2d x = points_of(points, "points");
+              const auto tri = rows_of<6>(triangles, "triangles");
+              const Eigen::MatrixX2d ref = points_of(xi, "xi", "(xi, eta)");
+              std::vector<std::array<double, 2>> r(ref.rows());
+              for (Eigen::Index q = 0; q < ref.rows(); ++q) r[q] = {ref(q, 0), ref(q, 1)};
+              py::gil_scoped_release nogil;
+              return jacobian_determinants(x, tri, r);
+          },
+          py::arg("points"), py::arg("triangles"), py::arg("xi"),
+          "(M, Q) det d(r, z)/d(xi, eta) of each P2 triangle's map at each reference point (xi, eta)");
 }

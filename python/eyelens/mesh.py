@@ -28,6 +28,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import _core
 from .errors import ParameterError, check_range
 from .geometry import EyeShape
 
@@ -96,7 +97,7 @@ class Mesh:
 
     def jacobian(self, xi: np.ndarray) -> np.ndarray:
         """det of the isoparametric map at reference points xi (Q, 2): array (M, Q)."""
-        return p2_jacobian(self.points, self.triangles, np.asarray(xi, dtype=float))
+        return _core.p2_jacobian_determinants(self.points, self.triangles, np.asarray(xi, dtype=float))
 
     def area(self) -> float:
         """Area of the curved mesh [cm^2]; det J is quadratic, so a degree-2 rule is exact."""
@@ -132,24 +133,6 @@ class Mesh:
 
 # -- P2 geometry helpers -----------------------------------------------------------------------
 _EDGE_MIDPOINTS = np.array([[0.5, 0.0], [0.5, 0.5], [0.0, 0.5]])
-
-
-def p2_shape_gradients(xi: np.ndarray) -> np.ndarray:
-    """d N_i / d(xi, eta) of the 6-node triangle at reference points xi (Q, 2): (Q, 6, 2)."""
-    x, y = xi[:, 0], xi[:, 1]
-    l0 = 1.0 - x - y
-    # Nodes v0 v1 v2 m01 m12 m20; N_vi = l_i (2 l_i - 1), N_mij = 4 l_i l_j.
-    dx = np.stack([1 - 4 * l0, 4 * x - 1, 0 * x, 4 * (l0 - x), 4 * y, -4 * y], axis=1)
-    dy = np.stack([1 - 4 * l0, 0 * x, 4 * y - 1, -4 * x, 4 * x, 4 * (l0 - y)], axis=1)
-    return np.stack([dx, dy], axis=2)
-
-
-def p2_jacobian(points: np.ndarray, triangles: np.ndarray, xi: np.ndarray) -> np.ndarray:
-    """Jacobian determinants (M, Q) of the isoparametric P2 map at reference points xi."""
-    G = p2_shape_gradients(xi)                       # (Q, 6, 2)
-    X = points[triangles]                            # (M, 6, 2)
-    J = np.einsum("mnc,qnd->mqcd", X, G)             # (M, Q, coord, ref)
-    return J[..., 0, 0] * J[..., 1, 1] - J[..., 0, 1] * J[..., 1, 0]
 
 
 def _corner_edge_lengths(points, triangles):
@@ -566,7 +549,7 @@ _CHECK_POINTS = np.array([
 
 def _check_valid(points, tri, size):
     """Curved elements invert where Gamma_out bends sharply on the scale of an element."""
-    det = p2_jacobian(points, tri, _CHECK_POINTS)
+    det = _core.p2_jacobian_determinants(points, tri, _CHECK_POINTS)
     bad = np.flatnonzero(np.min(det, axis=1) <= 0)
     if bad.size:
         r, z = points[tri[bad[0], 0]]
