@@ -23,7 +23,7 @@ void bind_geometry(py::module_& m) {
              py::arg("z_s"), py::arg("R_s"), py::arg("R_eye"))
         .def("eval", [](const OcularSurface& s, const Arr& r) {
             return jet_map(r, [&](double x) { return s.eval(x); });
-        }, "h, h', h'' at r (cm)")
+        }, py::arg("r"), "h, h', h'' at r (cm)")
         .def_readonly("R_eye", &OcularSurface::R_eye);
 
     py::class_<EvenSpline>(m, "EvenSpline")
@@ -31,7 +31,7 @@ void bind_geometry(py::module_& m) {
         .def_static("fit", &EvenSpline::fit, py::arg("x"), py::arg("y"), py::arg("knot_spacing"), py::arg("x_max"))
         .def("eval", [](const EvenSpline& s, const Arr& x) {
             return jet_map(x, [&](double v) { return s.eval(v); });
-        })
+        }, py::arg("x"), "f, f', f'' at x (cm)")
         .def_property_readonly("coefficients", &EvenSpline::coefficients)
         .def_property_readonly("knot_spacing", &EvenSpline::knot_spacing)
         .def_property_readonly("x_max", &EvenSpline::x_max);
@@ -41,7 +41,7 @@ void bind_geometry(py::module_& m) {
              py::arg("K"), py::arg("b"), py::arg("R_lens"))
         .def("eval", [](const LensPosterior& g, const Arr& r) {
             return jet_map(r, [&](double x) { return g.eval(x); });
-        }, "g, g', g'' at r (cm)");
+        }, py::arg("r"), "g, g', g'' at r (cm)");
 
     py::class_<Thickness>(m, "Thickness")
         .def_static("constant", &Thickness::constant, py::arg("tau"))
@@ -50,5 +50,5 @@ void bind_geometry(py::module_& m) {
         .def_static("tabulated", &Thickness::tabulated, py::arg("r"), py::arg("tau"))
         .def("eval", [](const Thickness& t, const Arr& r) {
             return jet_map(r, [&](double x) { return t.eval(x); });
-        }, "tau, tau', tau'' at r (cm)");
+        }, py::arg("r"), "tau, tau', tau'' at r (cm)");
 }
