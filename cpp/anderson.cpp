@@ -6,9 +6,9 @@
 
 namespace eyelens {
 
-AndersonMixer::AndersonMixer(int depth, double beta) : depth_(depth), beta_(beta) {
+AndersonMixer::AndersonMixer(int depth, double beta) : depth_(depth) {
     if (depth < 1) throw std::invalid_argument("AndersonMixer: depth must be >= 1");
-    if (!(beta > 0 && beta <= 1)) throw std::invalid_argument("AndersonMixer: beta must lie in (0, 1]");
+    set_beta(beta);
 }
 
 void AndersonMixer::set_beta(double beta) {

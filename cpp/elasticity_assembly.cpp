@@ -54,7 +54,7 @@ void EyeSolver::System::assemble(const Impl& geo, const Eigen::VectorXd* field) 
     else std::fill(K.valuePtr(), K.valuePtr() + K.nonZeros(), 0.0);
     Mat12 Ke;
     for (int e = 0; e < M; ++e) {
-        const p2::Nodes X = geo.nodes(e);
+        const p2::Nodes X = element_nodes(geo.mesh, e);
         Ke.setZero();
         for (int q = 0; q < nq; ++q) {
             const p2::Mapped m = p2::map(X, geo.ref[q]);
@@ -84,14 +84,12 @@ void EyeSolver::System::assemble(const Impl& geo, const Eigen::VectorXd* field) 
 }
 
 Eigen::MatrixXd EyeSolver::strains_at_quadrature(const Eigen::MatrixX2d& u) const {
-    const Eigen::Index N = impl_->mesh.points.rows();
-    if (u.rows() != N) throw std::invalid_argument("u: expected " + std::to_string(N) + " rows (one per node)");
+    check_nodal_rows(impl_->mesh, u.rows(), "u");
     const int M = static_cast<int>(impl_->mesh.triangles.size()), nq = points_per_element();
     Eigen::MatrixXd eps(static_cast<Eigen::Index>(M) * nq, 4);
     for (int e = 0; e < M; ++e) {
-        const p2::Nodes X = impl_->nodes(e);
-        Eigen::Matrix<double, 6, 2> ue;
-        for (int i = 0; i < 6; ++i) ue.row(i) = u.row(impl_->mesh.triangles[e][i]);
+        const p2::Nodes X = element_nodes(impl_->mesh, e);
+        const p2::Nodes ue = element_values(u, impl_->mesh.triangles[e]);
         for (int q = 0; q < nq; ++q) {
             const p2::Mapped m = p2::map(X, impl_->ref[q]);
             const Eigen::Matrix2d G = ue.transpose() * m.dNdx;  // G(i, j) = d u_i / d x_j
@@ -103,8 +101,7 @@ Eigen::MatrixXd EyeSolver::strains_at_quadrature(const Eigen::MatrixX2d& u) cons
 }
 
 Eigen::MatrixXd EyeSolver::interpolate_at_quadrature(const Eigen::MatrixXd& nodal) const {
-    const Eigen::Index N = impl_->mesh.points.rows();
-    if (nodal.rows() != N) throw std::invalid_argument("nodal: expected " + std::to_string(N) + " rows (one per node)");
+    check_nodal_rows(impl_->mesh, nodal.rows(), "nodal");
     const int M = static_cast<int>(impl_->mesh.triangles.size()), nq = points_per_element();
     Eigen::MatrixXd out(static_cast<Eigen::Index>(M) * nq, nodal.cols());
     Eigen::MatrixXd fe(6, nodal.cols());

@@ -35,7 +35,6 @@ struct EyeSolver::Impl {
     mutable std::once_flag locator_once;
     mutable std::unique_ptr<PointLocator> loc;
 
-    p2::Nodes nodes(int e) const { return element_nodes(mesh, e); }
     int dof(int e, int a) const { return 2 * mesh.triangles[e][a / 2] + a % 2; }
 
     void validate();

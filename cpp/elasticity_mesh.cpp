@@ -57,7 +57,7 @@ void EyeSolver::Impl::build_quadrature() {
     qx.resize(static_cast<Eigen::Index>(M) * nq, 2);
     qw.resize(static_cast<Eigen::Index>(M) * nq);
     for (int e = 0; e < M; ++e) {
-        const p2::Nodes X = nodes(e);
+        const p2::Nodes X = element_nodes(mesh, e);
         for (int q = 0; q < nq; ++q) {
             const p2::Mapped m = p2::map(X, ref[q]);
             if (!(m.detJ > 0))

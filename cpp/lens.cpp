@@ -30,6 +30,10 @@ namespace {
 
 [[noreturn]] void bad_input(const std::string& msg) { throw std::invalid_argument("solve_lens: " + msg); }
 
+void check_positive(const char* name, double x) {
+    if (!(x > 0 && std::isfinite(x))) bad_input(name + (" = " + format_number(x)) + " must be > 0");
+}
+
 // ---------------------------------------------------------------------------------------------
 // Input checks shared by solve_lens and shoot_lens.
 void check_options(const LensOptions& o, double R_ref) {
@@ -72,7 +76,7 @@ LensShot shoot_lens(const Surface& H, const LensPosterior& g, const Thickness& t
     check_model(H, g, sigma_lens);
     check_options(opt, g.R_lens);
     if (!grid.empty()) check_grid(grid, g.R_lens);
-    if (!(Sigma > 0 && std::isfinite(Sigma))) bad_input("Sigma = " + format_number(Sigma) + " must be > 0");
+    check_positive("Sigma", Sigma);
     detail::Shooter sh(H, g, tau, sigma_lens, opt);
     return sh.shoot(Sigma, grid);
 }
@@ -82,7 +86,7 @@ LensSolution solve_lens(const Surface& H, const LensPosterior& g, const Thicknes
     check_model(H, g, sigma_lens);
     check_options(opt, g.R_lens);
     check_grid(grid, g.R_lens);
-    if (!(E_lens > 0 && std::isfinite(E_lens))) bad_input("E_lens = " + format_number(E_lens) + " must be > 0");
+    check_positive("E_lens", E_lens);
     std::vector<double> s_grid = grid;
     s_grid.back() = g.R_lens;  // equal to within 1e-12 (checked); make the last output the edge itself
     detail::Shooter sh(H, g, tau, sigma_lens, opt);

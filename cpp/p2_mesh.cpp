@@ -21,6 +21,12 @@ void check_triangles(const std::vector<std::array<int, 6>>& triangles, Eigen::In
     }
 }
 
+void check_nodal_rows(const P2Mesh& mesh, Eigen::Index rows, const char* name) {
+    if (rows != mesh.points.rows())
+        throw std::invalid_argument(std::string(name) + ": expected " + std::to_string(mesh.points.rows()) +
+                                    " rows (one per node)");
+}
+
 Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> jacobian_determinants(
     const Eigen::MatrixX2d& points, const std::vector<std::array<int, 6>>& triangles,
     const std::vector<std::array<double, 2>>& xi) {
@@ -29,7 +35,7 @@ Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> jacobian_
     for (const auto& p : xi) shapes.push_back(p2::shape(p[0], p[1]));
     Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> det(triangles.size(), xi.size());
     for (size_t e = 0; e < triangles.size(); ++e) {
-        const p2::Nodes X = element_nodes(points, triangles[e]);
+        const p2::Nodes X = element_values(points, triangles[e]);
         for (size_t q = 0; q < shapes.size(); ++q) det(e, q) = p2::jacobian(X, shapes[q]).determinant();
     }
     return det;

@@ -18,13 +18,17 @@ struct P2Mesh {
     std::vector<int> bottom_nodes;                  // Gamma_in,h: u_z = 0
 };
 
-// (r, z) of the six nodes of triangle t, in element order. The indices must be valid.
-inline p2::Nodes element_nodes(const Eigen::MatrixX2d& points, const std::array<int, 6>& t) {
+// The rows of a two-column nodal field (coordinates (r, z), displacements (u_r, u_z)) at the
+// six nodes of triangle t, in element order. The indices must be valid.
+inline p2::Nodes element_values(const Eigen::MatrixX2d& nodal, const std::array<int, 6>& t) {
     p2::Nodes X;
-    for (int i = 0; i < 6; ++i) X.row(i) = points.row(t[i]);
+    for (int i = 0; i < 6; ++i) X.row(i) = nodal.row(t[i]);
     return X;
 }
-inline p2::Nodes element_nodes(const P2Mesh& mesh, int e) { return element_nodes(mesh.points, mesh.triangles[e]); }
+inline p2::Nodes element_nodes(const P2Mesh& mesh, int e) { return element_values(mesh.points, mesh.triangles[e]); }
+
+// A nodal field has one row per mesh node; else std::invalid_argument naming the field.
+void check_nodal_rows(const P2Mesh& mesh, Eigen::Index rows, const char* name);
 
 // Every node index of triangles lies in [0, n_nodes) and no triangle repeats a node; else
 // std::invalid_argument naming the first offending triangle ("mesh.triangles[e]: ...").

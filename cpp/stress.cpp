@@ -92,8 +92,7 @@ Eigen::MatrixXd recover_stresses(const EyeSolver& eye, const Eigen::MatrixX2d& u
 Eigen::MatrixXd evaluate_at_points(const EyeSolver& eye, const Eigen::MatrixXd& nodal,
                                    const Eigen::MatrixX2d& points, double tol) {
     const P2Mesh& mesh = eye.mesh();
-    if (nodal.rows() != mesh.points.rows())
-        throw std::invalid_argument("nodal: expected " + std::to_string(mesh.points.rows()) + " rows (one per node)");
+    check_nodal_rows(mesh, nodal.rows(), "nodal");
     check_tol(tol);
     const PointLocator& loc = eye.locator();
     Eigen::MatrixXd out(points.rows(), nodal.cols());
@@ -113,8 +112,7 @@ Eigen::MatrixXd evaluate_at_points(const EyeSolver& eye, const Eigen::MatrixXd& 
 Eigen::MatrixXd stress_at_points(const EyeSolver& eye, const Eigen::MatrixX2d& u, const Eigen::MatrixX2d& points,
                                  const Eigen::VectorXd& E_points, double tol) {
     const P2Mesh& mesh = eye.mesh();
-    if (u.rows() != mesh.points.rows())
-        throw std::invalid_argument("u: expected " + std::to_string(mesh.points.rows()) + " rows (one per node)");
+    check_nodal_rows(mesh, u.rows(), "u");
     check_tol(tol);
     const bool field = E_points.size() > 0;
     if (field && E_points.size() != points.rows())
@@ -133,8 +131,7 @@ Eigen::MatrixXd stress_at_points(const EyeSolver& eye, const Eigen::MatrixX2d& u
         const p2::Nodes X = element_nodes(mesh, hit.element);
         const p2::Shape s = p2::shape(hit.xi, hit.eta);
         const p2::Mapped m = p2::map(X, s);
-        Eigen::Matrix<double, 6, 2> ue;
-        for (int i = 0; i < 6; ++i) ue.row(i) = u.row(mesh.triangles[hit.element][i]);
+        const p2::Nodes ue = element_values(u, mesh.triangles[hit.element]);
         const Eigen::Matrix2d G = ue.transpose() * m.dNdx;
         const double diam = (X.colwise().maxCoeff() - X.colwise().minCoeff()).norm();
         // Rounding in the interpolated u_r is ~1e-16 |u|, so below 1e-8 h the quotient would
