@@ -132,7 +132,7 @@ CoupledSolution CoupledIteration::run() {
         out_.iterations = n;
         const int halvings_before = relax_.halvings();
         if (!solve_lens_on_surface(n)) break;                      // 1
-        auto t0 = Clock::now();
+        const auto t0 = Clock::now();
         form_load();                                               // 2
         const Eigen::MatrixX2d u_tilde = solve_eye();              // 3
         out_.eye_seconds += seconds_since(t0);
@@ -162,12 +162,11 @@ CoupledSolution CoupledIteration::run() {
 // the step that led there. False when the run stops here.
 bool CoupledIteration::solve_lens_on_surface(int n) {
     const auto t0 = Clock::now();
-    const Surface H{&h_, nullptr};
     bool lens_ok = false;
     while (!lens_ok) {
-        const Surface Hn{H.base, out_.delta.empty() ? nullptr : &out_.delta};
+        const Surface H{&h_, out_.delta.empty() ? nullptr : &out_.delta};
         try {
-            out_.lens = solve_lens(Hn, g_, tau_, E_lens_, sigma_lens_, grid_, lens_tol_);
+            out_.lens = solve_lens(H, g_, tau_, E_lens_, sigma_lens_, grid_, lens_tol_);
             lens_ok = true;
         } catch (const SolverFailure& e) {
             if (n == 1) throw;  // no lens on the undeformed eye: an input problem, not coupling
