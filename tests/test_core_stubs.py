@@ -23,7 +23,12 @@ def _stub():
 
 
 def _members(cls: ast.ClassDef) -> dict:
+    """Members of a stub class, with those of its bases that the stub defines (the private _Enum)."""
+    defs, _ = _stub()
     out = {}
+    for base in cls.bases:
+        if isinstance(base, ast.Name) and base.id in defs:
+            out.update(_members(defs[base.id]))
     for node in cls.body:
         if isinstance(node, ast.FunctionDef):
             out[node.name] = node
