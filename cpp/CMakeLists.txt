@@ -2,10 +2,20 @@ add_library(eyelens_core STATIC
   surface.cpp
   lens_shape.cpp
   lens.cpp
+  lens_cvode.cpp
+  lens_shooting.cpp
+  lens_pressure.cpp
   quadrature.cpp
+  p2_mesh.cpp
   elasticity.cpp
+  elasticity_mesh.cpp
+  elasticity_assembly.cpp
+  elasticity_solve.cpp
+  elasticity_load.cpp
   point_locator.cpp
   stress.cpp
+  deformed_surface.cpp
+  relaxation.cpp
   coupling.cpp
   anderson.cpp
 )
