@@ -192,7 +192,7 @@ void CoupledIteration::halve_step() {
     out_.delta = fit_delta(map_, opt_.knot_spacing, opt_.spline_x_max);
 }
 
-// 2) P_out(r) = p(R_lens) at the eye reference r whose deformed image is R_lens (NOTES.md 7).
+// 2) P_out(r) = p(R_lens) at the eye reference r whose deformed image is R_lens (docs/derivations.md D9).
 void CoupledIteration::form_load() {
     const LensSolution& L = out_.lens;
     out_.load_r.resize(L.R.size());
@@ -206,7 +206,7 @@ Eigen::MatrixX2d CoupledIteration::solve_eye() {
     return eye_.solve(eye_.pressure_load(out_.load_r, out_.load_P, out_.r_cut));
 }
 
-// The changes that step 5 tests, measured from n = 2 (NOTES.md S3). du is the residual of the
+// The changes that step 5 tests, measured from n = 2 (docs/derivations.md D11). du is the residual of the
 // fixed point, not the relaxed step, so a small relaxation factor cannot pass for convergence.
 void CoupledIteration::measure(int n, double res_norm, int halvings_before) {
     const std::vector<double>& p = out_.lens.p;
@@ -226,7 +226,7 @@ void CoupledIteration::measure(int n, double res_norm, int halvings_before) {
 }
 
 // 4) The next iterate u^n = u^{n-1} + step from the relaxation, and H^n = h + delta^n smoothed
-// (NOTES.md S1); a safeguarded method halves a step whose deformed surface folds over
+// (docs/derivations.md D10); a safeguarded method halves a step whose deformed surface folds over
 // (r -> r + u_r not increasing).
 Update CoupledIteration::update_step(int n, const Eigen::MatrixX2d& u_tilde, const Eigen::MatrixX2d& res) {
     if (n == 1) {

@@ -18,12 +18,12 @@ namespace eyelens {
 
 struct CouplingOptions {
     double eps = 1e-6;            // paper: 1e-6
-    int max_iterations = 100;     // paper: n = 1..100 (NOTES.md S2)
+    int max_iterations = 100;     // paper: n = 1..100 (docs/derivations.md D11)
     // None: plain fixed point (the paper's); Fixed: u <- u + omega (u~ - u); Aitken: dynamic
     // omega; Anderson: Anderson acceleration of the map u -> u~ (relaxation.hpp).
     RelaxationMethod relaxation = RelaxationMethod::None;
     double omega = 1.0;           // in (0, 2]: fixed factor, Aitken's first one, or Anderson's beta (capped at 1)
-    double knot_spacing = 0.04;   // LSQ spline of delta = H - h (NOTES.md S1, K6) [cm]
+    double knot_spacing = 0.04;   // LSQ spline of delta = H - h (docs/derivations.md D10) [cm]
     double spline_x_max = 0.95;   // fitted range of delta in R [cm]
     double divergence_factor = 1e3;  // stop when the change grows this much above its minimum
     int anderson_depth = 20;      // residual differences Anderson keeps (memory: 2 x depth x 2N)

@@ -1,6 +1,6 @@
 // The surface the lens sees, H = h + delta, from the eye displacement u (coupling step 4):
-// the map of the surface nodes r -> R = r + u_r and the smoothing spline of delta(R) (NOTES.md
-// S1). Lengths in cm.
+// the map of the surface nodes r -> R = r + u_r and the smoothing spline of delta(R) (docs/derivations.md
+// D10). Lengths in cm.
 #pragma once
 #include <Eigen/Core>
 #include <vector>

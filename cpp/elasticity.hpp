@@ -1,5 +1,5 @@
 // Axisymmetric linear elasticity on 6-node (P2, isoparametric) triangles in the (r, z) plane,
-// r-weighted with the hoop terms (NOTES.md 6). Lengths in cm, E and pressures in MPa.
+// r-weighted with the hoop terms (docs/derivations.md D8). Lengths in cm, E and pressures in MPa.
 //
 // Dofs are node-interleaved, dof 2k = u_r and 2k + 1 = u_z of node k. Dirichlet dofs (u_r on
 // axis nodes, u_z on bottom nodes) are removed from the system; the zero-shear conditions on

@@ -1,4 +1,4 @@
-// Assembly of the r-weighted axisymmetric elasticity problem (NOTES.md 6):
+// Assembly of the r-weighted axisymmetric elasticity problem (docs/derivations.md D8):
 //   int [lambda div u div w + 2 mu (eps_rr eps_rr + eps_zz eps_zz + eps_tt eps_tt
 //        + 2 eps_rz eps_rz)] r dr dz = -int_Gamma_out P (w.n) r ds,
 // and the fields at the quadrature points (strains, interpolated nodal values).

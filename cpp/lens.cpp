@@ -1,15 +1,15 @@
 // Maki-Ross lens: series start at r0, CVODE integration of (T, R_lens) to R_lens_ref, Brent
 // shooting on Sigma, and the suction pressure p evaluated exactly from the ODE state.
 //
-// Steps (paper Sec. "Mechanics of the contact lens", NOTES.md 4-5):
-//   1. start the singular IVP at r0 from the cubic series of NOTES.md 4.3;
+// Steps (paper Sec. "Mechanics of the contact lens", docs/derivations.md D4–D7):
+//   1. start the singular IVP at r0 from the cubic series of docs/derivations.md D5.2;
 //   2. integrate with CVODE (Adams, fixed-point corrector by default); root functions stop a shot
 //      where the lens leaves the usable surface (R_lens reaches R_eye, or |H'| reaches
 //      max_surface_slope) or folds (R_lens' = 0), each with a sign for the shooting;
 //   3. Brent on F(Sigma) = T(R_lens_ref; Sigma) inside an expanding bracket, stopped at the
 //      resolution that the integration noise in F allows;
 //   4. at the root, one more integration with CVODE's dense output at the caller's grid;
-//   5. p from Eq (p) expanded with the chain rule (NOTES.md 5.1), its closed-form limits at the
+//   5. p from Eq (p) expanded with the chain rule (docs/derivations.md D7.1), its closed-form limits at the
 //      apex and at the edge (5.2, 5.3), and the paper's finite-difference p for comparison.
 // Here: the input checks and the steps in order. The series and the right-hand side are in
 // lens_ode.hpp, CVODE in lens_cvode.cpp, steps 1-3 in lens_shooting.cpp (Brent in brent.hpp),
@@ -60,7 +60,7 @@ void check_grid(const std::vector<double>& s, double R_ref) {
 void check_model(const Surface& H, const LensPosterior& g, double sigma) {
     if (!H.base) bad_input("the surface has no base OcularSurface");
     if (!(sigma >= 0 && sigma < 0.5)) bad_input("sigma_lens = " + format_number(sigma) + " must lie in [0, 0.5)");
-    // The regular solution needs H'(0) = 0 exactly (NOTES.md 4.2).
+    // The regular solution needs H'(0) = 0 exactly (docs/derivations.md D5.1).
     const double H1 = H.eval(0).d1;
     if (!(std::fabs(H1) <= 1e-12)) bad_input("the surface must be even, H'(0) = " + format_number(H1));
     if (!(g.R_lens < std::sqrt(g.K * g.b)))

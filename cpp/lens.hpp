@@ -1,6 +1,6 @@
 // The Maki-Ross lens (paper Eqs odeT, odeRl, p): singular IVP for (T, R_lens) integrated with
 // CVODE from a series start, shooting on Sigma = R_lens'(0), exact suction pressure.
-// Lengths in cm (tau too), E_lens and p in MPa. T has units of length (NOTES.md 4.1).
+// Lengths in cm (tau too), E_lens and p in MPa. T has units of length (docs/derivations.md D4.1).
 #pragma once
 #include <string>
 #include <vector>
@@ -19,7 +19,7 @@ struct LensOptions {
     // CVODE absolute tolerance [cm]. T ~ 0.01 r0 at the start, and its relative error there
     // shifts Sigma (the regular mode is ~r), so atol must stay far below rtol * 0.01 * r0.
     double atol = 1e-16;
-    double r0 = 1e-4;             // series start (NOTES.md 4.3)
+    double r0 = 1e-4;             // series start (docs/derivations.md D5)
     double sigma_lo = 0.95;       // initial shooting bracket, expanded if it does not bracket
     double sigma_hi = 1.05;
     double shoot_tol = 1e-13;     // tolerance on Sigma
@@ -43,7 +43,7 @@ struct LensSolution {
     double residual = 0;          // T(R_lens_ref) at the returned Sigma [cm]
     // On the caller's reference grid s (which must start at 0 and end at R_lens):
     std::vector<double> s, R, T, eta_r, eta_z, eta_n, p, p_fd;
-    double p0 = 0, p_edge = 0;    // closed-form limits (NOTES.md 5.2, 5.3)
+    double p0 = 0, p_edge = 0;    // closed-form limits (docs/derivations.md D7.2, D7.3)
     double R_edge = 0;            // deformed edge R_lens(R_lens_ref)
 };
 

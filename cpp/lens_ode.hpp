@@ -1,6 +1,6 @@
 // Internal to the lens solver (lens*.cpp): the right-hand side of the Maki-Ross lens IVP,
 // Eqs (odeT), (odeRl) with y = (T, R_lens), its domain guards, and the start-up series at r0
-// (NOTES.md 4.3). r is the reference radius, R = R_lens the deformed one, T a length; all cm.
+// (docs/derivations.md D5.2). r is the reference radius, R = R_lens the deformed one, T a length; all cm.
 // Inline: CVODE calls the right-hand side millions of times.
 #pragma once
 #include <cmath>
@@ -51,7 +51,7 @@ struct LensOde {
 };
 
 // ---------------------------------------------------------------------------------------------
-// Start-up series R = Sigma r + R2 r^2 + R3 r^3, T = A r + T2 r^2 + T3 r^3 (NOTES.md 4.3). The
+// Start-up series R = Sigma r + R2 r^2 + R3 r^3, T = A r + T2 r^2 + T3 r^3 (docs/derivations.md D5.2). The
 // cubic coefficients include the t1 = tau'(0)/tau(0) terms (same substitution, carried one
 // order further): 8 R3 = (3-s) gam Sigma + (gam - t2) A + (2+s) t1^2 A / 3.
 struct Series {

@@ -12,7 +12,7 @@ namespace eyelens::detail {
 namespace {
 
 struct PressureTerms {
-    double p;  // Eq (p) evaluated exactly (NOTES.md 5.1)
+    double p;  // Eq (p) evaluated exactly (docs/derivations.md D7.1)
     double Q;  // R s N, the bracket of Eq (p) that the finite difference differentiates
 };
 

@@ -1,4 +1,4 @@
-// Internal to the lens solver: the suction pressure p under the lens (paper Eq p, NOTES.md 5)
+// Internal to the lens solver: the suction pressure p under the lens (paper Eq p, docs/derivations.md D7)
 // from the converged state. E_lens and p in MPa, lengths in cm.
 #pragma once
 #include "lens.hpp"

@@ -30,7 +30,7 @@ Thickness Thickness::gaussian(double tau_cent, double tau_inc, double r_inc, dou
     Thickness t;
     t.kind_ = Kind::Gaussian;
     const double g1_at_max = std::exp(-(r_max - r_inc) * (r_max - r_inc) / (2 * c_inc * c_inc));
-    // tau = A G1 + B G2 + tau_cent with B chosen so that tau(r_max) = tau_max (NOTES.md 3).
+    // tau = A G1 + B G2 + tau_cent with B chosen so that tau(r_max) = tau_max (docs/derivations.md D3).
     const double B = tau_max - tau_inc * g1_at_max - tau_cent;
     const double vals[8] = {tau_cent, tau_inc, r_inc, c_inc, B, r_max, c_max, 0};
     for (int i = 0; i < 8; ++i) t.p_[i] = vals[i];

@@ -84,7 +84,7 @@ double residual_tol(const LensOptions& o, double R_ref) {
 }
 
 // Expand [lo, hi] about 1 until F changes sign, or give up with the reason. F increases with
-// Sigma (NOTES.md 4.4), so a bracket with F > 0 at both ends is moved down, F < 0 up.
+// Sigma (docs/derivations.md D6), so a bracket with F > 0 at both ends is moved down, F < 0 up.
 void bracket(Shooter& sh, double& lo, double& flo, double& hi, double& fhi, long& rhs, int& shots) {
     auto brackets = [&] { return (flo <= 0 && fhi >= 0) || (flo >= 0 && fhi <= 0); };
     flo = sh.F(lo, rhs, shots);

@@ -1,6 +1,6 @@
 // Internal to the lens solver: shooting on Sigma = R_lens'(0). Each shot starts the singular
 // IVP at r0 from the series and integrates it with CVODE to R_lens_ref; F(Sigma) =
-// T(R_lens_ref; Sigma) increases with Sigma (NOTES.md 4.4), and a shot stopped by a guard
+// T(R_lens_ref; Sigma) increases with Sigma (docs/derivations.md D6), and a shot stopped by a guard
 // counts as +inf (it left the usable surface: too much stretch) or -inf (it folded). Lengths cm.
 #pragma once
 #include <vector>

@@ -1,4 +1,4 @@
-// Stress recovery and point evaluation on the P2 eye mesh (NOTES.md 6, S7-S9).
+// Stress recovery and point evaluation on the P2 eye mesh (docs/derivations.md D13, D14).
 // Stress columns everywhere: (S_rr, S_zz, S_tt, S_rz), MPa.
 #pragma once
 #include <Eigen/Core>
@@ -34,7 +34,7 @@ Eigen::MatrixXd stress_at_points(const EyeSolver& eye, const Eigen::MatrixX2d& u
                                  const Eigen::MatrixX2d& points, const Eigen::VectorXd& E_points,
                                  double tol = 1e-6);
 
-// von Mises stress over the full 3x3 axisymmetric tensor (NOTES.md S9), row by row.
+// von Mises stress over the full 3x3 axisymmetric tensor (docs/derivations.md D13), row by row.
 Eigen::VectorXd von_mises(const Eigen::MatrixXd& S);
 
 }  // namespace eyelens

@@ -10,7 +10,7 @@ namespace eyelens {
 Jet OcularSurface::eval(double r) const {
     Jet j;
     if (r < r_c) {
-        // Ellipse about (0, -b_c): with k = (b_c/a_c)^2 and q = b_c^2 - k r^2 (NOTES.md 1.1).
+        // Ellipse about (0, -b_c): with k = (b_c/a_c)^2 and q = b_c^2 - k r^2 (docs/derivations.md D1.1).
         const double k = (b_c * b_c) / (a_c * a_c);
         const double q = b_c * b_c - k * r * r;
         const double sq = std::sqrt(q);

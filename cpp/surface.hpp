@@ -24,7 +24,7 @@ struct OcularSurface {
 };
 
 // Even cubic B-spline f(x) = sum_j c_j N(x/dx - j) with c_{-j} = c_j, so f'(0) = 0 exactly.
-// Used for the smoothed surface displacement delta(R) (NOTES.md S1). Beyond the fitted range
+// Used for the smoothed surface displacement delta(R) (docs/derivations.md D10.2). Beyond the fitted range
 // the spline is continued by its value there (slope and curvature zero).
 class EvenSpline {
 public:

@@ -55,7 +55,7 @@ def test_reproduced_statements_agree(rows, rid):
 
 @pytest.mark.parametrize("rid, ours, rel", [
     # Our documented values where the paper's do not reproduce (docs/paper-comparison.md); the
-    # independent cross-check of NOTES.md 10 found the same within 3 %, so 3 % is the band.
+    # independent cross-check of docs/derivations.md D16.3 found the same within 3 %, so 3 % is the band.
     ("un_edge_paper", 0.0274, 0.03),     # paper 0.048 um
     ("relp_centre_50", 57.6, 0.03),      # paper 86
     ("relp_limbus_50", 85.2, 0.03),      # paper 109
@@ -68,6 +68,6 @@ def test_documented_differences_stay_put(rows, rid, ours, rel):
 
 
 def test_stiff_lens_iterations_with_the_papers_iteration(rows):
-    # 4, 4, 5, 5, 6, 6, 9, 16 for E = 1/2 ... 50 with the 0.04 cm LSQ spline (NOTES.md S1: 4/4/5/5/6/7/9/16).
+    # 4, 4, 5, 5, 6, 6, 9, 16 for E = 1/2 ... 50 with the 0.04 cm LSQ spline (docs/derivations.md D16.3: 4/4/5/5/6/7/9/16 (see D10.3)).
     its = [int(x) for x in rows[1]["iter_range"].ours.split(", ")]
     assert its[:4] == [4, 4, 5, 5] and 14 <= its[-1] <= 18 and its == sorted(its)

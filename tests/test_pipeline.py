@@ -1,6 +1,6 @@
 """The coupled solver end to end: the paper's baseline, its limits, results on disk, the CLI.
 
-Paper numbers: Carichino et al., section "Homogeneous eye model"; cross-check numbers: NOTES.md 10.
+Paper numbers: Carichino et al., section "Homogeneous eye model"; cross-check numbers: docs/derivations.md D16.3.
 """
 import json
 import subprocess
@@ -38,10 +38,10 @@ def test_baseline_converges_like_the_paper(base):
 @pytest.mark.parametrize("mode", ["paper", "c2"])
 def test_baseline_surface_displacements(mode, base, base_c2):
     s = (base if mode == "paper" else base_c2).summary
-    # The paper rounds to two digits and the two limbus modes differ by ~1 % (NOTES.md 10): 5 %.
+    # The paper rounds to two digits and the two limbus modes differ by ~1 % (docs/derivations.md D16.3): 5 %.
     assert s["un_max_inward_center"] * UM == pytest.approx(0.53, rel=0.05)
     assert s["un_max_outward_limbus"] * UM == pytest.approx(0.26, rel=0.05)
-    # The paper's 0.048 um edge dip is not reproduced (NOTES.md 10: 0.027-0.028 um); we test our
+    # The paper's 0.048 um edge dip is not reproduced (docs/derivations.md D16.3: 0.027-0.028 um); we test our
     # documented value: a dip exists and is 0.02-0.035 um.
     assert 0.02 < s["un_max_inward_edge"] * UM < 0.035
     assert s["u_max"] * UM < 0.6
@@ -52,15 +52,15 @@ def test_baseline_pressure_and_stresses(base):
     assert -8e-5 <= L["p"].min() and L["p"].max() <= 6e-5  # the paper's range over all shapes
     limbus = (L["s"] > 0.45) & (L["s"] < 0.65)
     assert s["p0"] > 0 and s["p_edge"] > 0 and L["p"][limbus].max() < 0 < L["p"][~limbus & (L["s"] < 0.4)].min()
-    # "magnitudes of the stresses are less than 4e-5 MPa": ours 4.2e-5 nodal (NOTES: 4.2e-5 at
+    # "magnitudes of the stresses are less than 4e-5 MPa": ours 4.2e-5 nodal (docs/derivations.md D16.3: 4.2e-5 at
     # centroids) -- of that order; a factor-2 window catches a missing hoop term or r-weight.
     assert 2e-5 < s["S_abs_max"] < 8e-5
-    # The deformed lens edge, where p jumps to zero, moves out to R ~ 0.7213 (NOTES.md 4.5).
+    # The deformed lens edge, where p jumps to zero, moves out to R ~ 0.7213 (docs/derivations.md D9).
     assert s["R_lens_edge"] == pytest.approx(0.7213, abs=5e-4)
 
 
 def test_baseline_is_mesh_converged(base):
-    # NOTES S13: u identical to 1e-4 um between 913 and 2969 vertices; 0.5 % is the issue's bar.
+    # docs/derivations.md D15: u identical to 1e-4 um between 913 and 2969 vertices; 0.5 % is the issue's bar.
     fine = eyelens.solve(PAPER.replace(**{"mesh.size": base.scene["mesh"]["size"] * 0.6, "output.strip": False}))
     assert fine.summary["n_vertices"] > 1.5 * base.summary["n_vertices"]
     for k in ("un_max_inward_center", "un_max_outward_limbus", "p0", "p_min", "p_edge", "Sigma"):
@@ -85,13 +85,13 @@ def test_displacement_is_linear_in_E_for_small_ratios():
 def test_eye_modulus_only_enters_through_the_ratio():
     a = eyelens.solve({"lens": {"E": 0.2}, "eye": {"E": 0.4}, "output": {"strip": False}})
     b = eyelens.solve({"lens": {"E": 0.1}, "eye": {"E": 0.2}, "output": {"strip": False}})
-    # NOTES 6, remark 5: u = u(E) exactly; stresses scale with E_eye.
+    # docs/derivations.md D8.6: u = u(E) exactly; stresses scale with E_eye.
     assert a["un_abs_max"] == pytest.approx(b["un_abs_max"], rel=1e-9)
     assert a["S_abs_max"] == pytest.approx(2 * b["S_abs_max"], rel=1e-9)
 
 
 def test_smoothing_scale_effect_is_small():
-    # NOTES S1: u insensitive to the knot spacing (< 0.02 % at E = 50); p(0) moves ~1 % there.
+    # docs/derivations.md D10.3: u insensitive to the knot spacing (< 0.02 % at E = 50); p(0) moves ~1 % there.
     kw = {"lens": {"E": 2.0}, "output": {"stresses": False}}
     a = eyelens.solve({**kw, "solver": {"knot_spacing": 0.04}})
     b = eyelens.solve({**kw, "solver": {"knot_spacing": 0.02}})
@@ -101,7 +101,7 @@ def test_smoothing_scale_effect_is_small():
 
 def test_heterogeneous_baseline_moves_microns():
     r = eyelens.solve(Scene.from_toml(scenes_dir() / "paper" / "heterogeneous.toml").replace(**{"output.strip": False}))
-    # Paper: about 4 um in the cornea; NOTES.md 10: 3.44 um at r = 0.
+    # Paper: about 4 um in the cornea; docs/derivations.md D16.3: 3.44 um at r = 0.
     assert r.converged and 2.5 < r["un_max_inward_center"] * UM < 4.5
 
 

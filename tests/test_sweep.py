@@ -677,7 +677,7 @@ def test_cli_rigid_sweep_end_to_end(tmp_path):
 
 def test_cli_elastic_E_sweep_reproduces_the_papers_doubling_factor(tmp_path):
     """Paper, "Influence of material parameters": doubling E raises the maximum ocular normal
-    displacement by a factor from 1.78 (E 25 -> 50) to 1.98 (smaller E); NOTES.md measures
+    displacement by a factor from 1.78 (E 25 -> 50) to 1.98 (smaller E); docs/derivations.md D16.3 lists
     1.994 ... 1.952 for E = 1/2 ... 8. Linear response would give 2; the lens stiffening lowers it."""
     from eyelens.cli import main
 

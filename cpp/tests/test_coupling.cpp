@@ -55,7 +55,7 @@ double max_norm(const Eigen::MatrixX2d& u) { return u.rowwise().norm().maxCoeff(
 struct Coupling : ::testing::Test {
     OcularSurface h = c2_eye();
     EyeSolver eye{eye_mesh(h, 48, 8), 0.49, 6};
-    LensPosterior g{0.87, 0.809483, 0.7};  // the average lens (NOTES.md 2: b from K, z_lens, R_lens)
+    LensPosterior g{0.87, 0.809483, 0.7};  // the average lens (docs/derivations.md D2: b from K, z_lens, R_lens)
     Thickness tau = Thickness::constant(0.01);  // 100 um
     std::vector<double> s = grid(0.7, 350);
     LensOptions lens_opt;

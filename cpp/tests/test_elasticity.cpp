@@ -125,7 +125,7 @@ TEST(P2Element, KroneckerPartitionOfUnityAndDerivatives) {
     }
 }
 
-// Uniform pressure on all of Gamma_out: exact solution u = eps0 (r, z - z_b) (NOTES.md 6),
+// Uniform pressure on all of Gamma_out: exact solution u = eps0 (r, z - z_b) (docs/derivations.md D8.6),
 // reproduced to round-off because it lies in the isoparametric P2 space and the rules are
 // exact for the polynomial part of the patch-test integrands.
 TEST(EyeSolver, HydrostaticPatchTestOnStraightCurvedAndAnnulusMeshes) {

@@ -8,7 +8,7 @@
 
 namespace eyelens::testing {
 
-// The paper's average eye in C2 mode (NOTES.md 1.1-1.3), built here from the primary
+// The paper's average eye in C2 mode (docs/derivations.md D1), built here from the primary
 // parameters so that this test does not depend on the Python geometry module.
 inline OcularSurface c2_eye(double K_c = 0.775, double e2 = 0.32, double R_s = 1.2) {
     const double b_c = (1 - e2) * K_c, a_c = std::sqrt(K_c * b_c), k = b_c * b_c / (a_c * a_c);

@@ -1,5 +1,5 @@
 // Unit tests of the lens kernels (cpp/lens.cpp). The Python tests (tests/test_lens.py) compare
-// with an independent scipy implementation and with the NOTES.md tables; these check
+// with an independent scipy implementation and with the docs/derivations.md D16 tables; these check
 // properties that hold exactly in the model, so they need no reference numbers beyond Sigma.
 #include <gtest/gtest.h>
 
@@ -45,11 +45,11 @@ LensOptions tight(double rtol = 1e-12) {
 }
 
 TEST_F(Baseline, SigmaMatchesNotes) {
-    // NOTES.md 4.5 (independent DOP853 at rtol 1e-12) prints 1.0060004539: +-5e-11 of rounding,
+    // docs/derivations.md D16.1 (independent DOP853 at rtol 1e-12) prints 1.0060004539: +-5e-11 of rounding,
     // plus our integration error at rtol 1e-12 (~1e-12, tests/test_lens.py convergence test).
     const LensSolution sol = solve_lens(H, g, tau, 0.1, 0.49, s, tight());
     EXPECT_NEAR(sol.Sigma, 1.0060004539, 6e-11);
-    EXPECT_NEAR(sol.R_edge, 0.721441, 5e-7);  // NOTES.md 4.5, printed to 6 decimals
+    EXPECT_NEAR(sol.R_edge, 0.721441, 5e-7);  // docs/derivations.md D16.1, printed to 6 decimals
     // Brent stops once |T(R_lens)| <= rtol R_lens (lens.hpp, residual_tol) or the bracket is
     // below shoot_tol; either way the residual is below rtol R_lens.
     EXPECT_LE(std::fabs(sol.residual), 1e-12 * 0.7);
@@ -57,7 +57,7 @@ TEST_F(Baseline, SigmaMatchesNotes) {
 }
 
 TEST_F(Baseline, SeriesStartMakesSigmaIndependentOfR0) {
-    // NOTES.md 4.3: cubic start at r0 = 1e-3 agrees with r0 = 1e-6 to 1e-12 (rtol 1e-13 so that
+    // docs/derivations.md D5.2: cubic start at r0 = 1e-3 agrees with r0 = 1e-6 to 1e-12 (rtol 1e-13 so that
     // the integration error does not mask the start-up error).
     LensOptions a = tight(1e-13), b = tight(1e-13);
     a.r0 = 1e-3;
@@ -97,20 +97,20 @@ TEST_F(Baseline, SeriesWithThicknessSlopeAtApex) {
 }
 
 TEST_F(Baseline, EdgePressureClosedFormAgreesWithFormula) {
-    // NOTES.md 5.3: at T(R_lens) = 0 the exact formula reduces to the closed form. The terms that
+    // docs/derivations.md D7.3: at T(R_lens) = 0 the exact formula reduces to the closed form. The terms that
     // the closed form drops are each ~ C tau |T| / R_lens^2, so they differ by a few times that.
     const LensSolution sol = solve_lens(H, g, tau, 0.1, 0.49, s, tight());
     const double C = 0.1 / (1 - 0.49 * 0.49);
     EXPECT_NEAR(sol.p.back(), sol.p_edge, 10 * C * 0.01 * std::fabs(sol.residual) / (0.7 * 0.7) + 1e-20);
-    EXPECT_NEAR(sol.p_edge, 2.6707e-5, 0.00005e-5);  // NOTES.md 5.3, C2 mode, 5 digits
+    EXPECT_NEAR(sol.p_edge, 2.6707e-5, 0.00005e-5);  // docs/derivations.md D7.3, C2 mode, 5 digits
     // The apex closed form continues the exact formula: p(r) - p(0) = O(r^2), ~1e-4 relative at
     // the first grid point r = 0.001 (curvature scale ~0.1 cm).
     EXPECT_NEAR(sol.p[1], sol.p0, 1e-3 * sol.p0);
-    EXPECT_NEAR(sol.p0, 3.0363e-5, 0.00005e-5);  // NOTES.md 5.2, 5 digits
+    EXPECT_NEAR(sol.p0, 3.0363e-5, 0.00005e-5);  // docs/derivations.md D7.2, 5 digits
 }
 
 TEST_F(Baseline, VerticalEquilibrium) {
-    // NOTES.md 5.4: int_0^{R_e} p R dR = -[R s N]_0^{R_e} = 0 exactly. The trapezoid rule in R on
+    // docs/derivations.md D7.4: int_0^{R_e} p R dR = -[R s N]_0^{R_e} = 0 exactly. The trapezoid rule in R on
     // the grid has an O(h^2) error, so halving h must cut the integral by ~4 (C2 mode: p is
     // continuous; the limbus junctions only put kinks in p).
     auto moment = [&](int n) {
@@ -125,14 +125,14 @@ TEST_F(Baseline, VerticalEquilibrium) {
     };
     const auto [I1, A1] = moment(700);
     const auto [I2, A2] = moment(1400);
-    EXPECT_LT(std::fabs(I1) / A1, 2.1e-4);  // NOTES.md 5.4 bound for the 0.001 grid
+    EXPECT_LT(std::fabs(I1) / A1, 2.1e-4);  // docs/derivations.md D7.4 bound for the 0.001 grid
     const double ratio = I1 / I2;
     EXPECT_GT(ratio, 3.5);  // second order: 4 up to higher-order terms
     EXPECT_LT(ratio, 4.5);
 }
 
 TEST_F(Baseline, PressureScalesWithModulusShapeDoesNot) {
-    // NOTES.md 4.1: the ODEs contain no E_lens, so R and T are identical; p is linear in E_lens.
+    // docs/derivations.md D4.2: the ODEs contain no E_lens, so R and T are identical; p is linear in E_lens.
     const LensSolution a = solve_lens(H, g, tau, 0.1, 0.49, s);
     const LensSolution b = solve_lens(H, g, tau, 2.5, 0.49, s);
     EXPECT_EQ(a.Sigma, b.Sigma);
@@ -144,7 +144,7 @@ TEST_F(Baseline, PressureScalesWithModulusShapeDoesNot) {
 }
 
 TEST_F(Baseline, FiniteDifferencePressureIsClose) {
-    // NOTES.md 5.1: on the 0.001 grid the FD p agrees with the exact p to 3.2e-3 of max|p| in C2 mode.
+    // docs/derivations.md D7.1: on the 0.001 grid the FD p agrees with the exact p to 3.2e-3 of max|p| in C2 mode.
     const LensSolution sol = solve_lens(H, g, tau, 0.1, 0.49, s);
     double pmax = 0, dmax = 0;
     for (size_t i = 0; i < s.size(); ++i) {

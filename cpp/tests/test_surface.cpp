@@ -19,7 +19,7 @@ void expect_derivatives(F f, double x, double tol) {
 }
 
 TEST(OcularSurface, DerivativesInEachPiece) {
-    // Average-eye values (C2 mode, NOTES.md 1.3).
+    // Average-eye values (C2 mode, docs/derivations.md D1.3).
     OcularSurface s{0.639081, 0.527, 0.5, 0.7, {24.847, 502.197, 6003.215, -42.384, 545.984, -5108.169},
                     -1.313750, 1.2, 1.2};
     for (double r : {0.1, 0.3, 0.55, 0.62, 0.8, 1.0})
