@@ -52,7 +52,12 @@ def read_manifest(folder) -> dict | None:
 
 
 def verify(folder) -> str | None:
-    """None if ``folder`` is a complete eyelens folder, else one line saying what is wrong."""
+    """None if ``folder`` is a complete eyelens folder, else one line saying what is wrong.
+
+    >>> import tempfile
+    >>> verify(tempfile.mkdtemp())  # doctest: +ELLIPSIS
+    "'...' has no eyelens manifest (manifest.json)"
+    """
     folder = Path(folder)
     m = read_manifest(folder)
     if m is None:

@@ -100,7 +100,15 @@ class Result:
 
     @staticmethod
     def load(folder) -> "Result":
-        """Read a result folder back; a folder that is not one, or is damaged, raises ParameterError."""
+        """Read a result folder back; a folder that is not one, or is damaged, raises ParameterError.
+
+        >>> import tempfile, eyelens
+        >>> r = eyelens.solve({"eye": {"model": "rigid"}})      # the lens alone: milliseconds
+        >>> folder = r.save(tempfile.mkdtemp() + "/rigid")
+        >>> back = Result.load(folder)
+        >>> back["p0"] == r["p0"], back.converged
+        (True, True)
+        """
         folder = Path(folder)
         problem = folders.verify(folder)
         if problem is not None:

@@ -132,6 +132,14 @@ def load_sweep(path, overrides: dict | None = None, max_cases: int | None = None
 
 def sweep_from_dict(data: dict, base_dir=".", overrides: dict | None = None, source: str = "",
                     max_cases: int | None = None) -> Sweep:
+    """A sweep from the dict a sweep file holds (``base_dir``: where a ``base`` path is relative to).
+
+    >>> sw = sweep_from_dict({"grid": {"lens.E": [0.1, 0.2], "lens.shape": ["flat", "steep"]}})
+    >>> len(sw.cases), sw.params
+    (4, ['lens.E', 'lens.shape'])
+    >>> sw.cases[0].params
+    {'lens.E': 0.1, 'lens.shape': 'flat'}
+    """
     unknown = sorted(set(data) - set(TOP_LEVEL))
     if unknown:
         raise ParameterError(f"sweep file: unknown entry {unknown[0]!r}; allowed: {', '.join(TOP_LEVEL)}")
