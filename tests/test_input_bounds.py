@@ -483,3 +483,21 @@ def test_cli_folder_without_write_permission(tmp_path):
         assert_one_line("geometry", f"cannot write {d / 'g'}", *run_cli(["geometry", "--out", str(d / "g")]))
     finally:
         d.chmod(0o700)
+
+
+def test_sweep_on_a_full_disk_stops_and_resumes(tmp_path):
+    """A case whose commit finds the disk full did not fail: the sweep stops in one line, records
+    no failed case (failed cases count as done), and a rerun with room computes every case."""
+    sweep = tmp_path / "s.toml"
+    sweep.write_text('[base]\naccuracy = "fast"\n[base.output]\nstrip = false\nfields = false\n'
+                     '[grid]\n"lens.E" = [0.1, 0.2, 0.3]\n')
+    with tmpfs(tmp_path / "full", "size=64k") as full:
+        out = full / "sw"
+        code, stdout, stderr = run_cli(["sweep", str(sweep), "--workers", "0", "--out", str(out)])
+        assert code == 2 and "Traceback" not in stderr
+        assert stderr.strip().splitlines()[-1] == f"eyelens: error: cannot write {out}: No space left on device"
+        assert not list(out.glob("cases/*/row.json"))  # nothing recorded as failed
+        subprocess.run(["mount", "-o", "remount,size=8m", str(full)], check=True)
+        code, stdout, stderr = run_cli(["sweep", str(sweep), "--workers", "0", "--out", str(out)])
+        assert code == 0, stderr
+        assert "3 computed now" in stdout

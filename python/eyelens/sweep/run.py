@@ -7,6 +7,7 @@ another sweep definition is refused unless asked to extend or restart it.
 """
 from __future__ import annotations
 
+import errno
 import sys
 import time
 from concurrent.futures import FIRST_COMPLETED, BrokenExecutor, Future, wait
@@ -182,6 +183,11 @@ class WorkersDying(EyelensError):
     """Worker processes die before finishing any case (e.g. they cannot import __main__)."""
 
 
+# A case whose commit failed for these reasons did not fail: recording it as failed would make a
+# rerun skip it (failed cases count as done).
+DISK_ERRNOS = frozenset({errno.ENOSPC, errno.EDQUOT, errno.EROFS})
+
+
 def _drive(lanes, pending, case_fn, folder, rows, bar, table_every_s, write_table) -> int:
     """Feed the lanes, commit rows as futures finish, steal work for idle lanes."""
     for lane, q in zip(lanes, plan(pending, len(lanes))):
@@ -234,6 +240,8 @@ def _drive(lanes, pending, case_fn, folder, rows, bar, table_every_s, write_tabl
             else:
                 deaths = 0
                 lane.in_flight.remove(case)
+                if isinstance(err, OSError) and err.errno in DISK_ERRNOS:
+                    raise err  # the disk, not the case: stop; the committed cases stay, a rerun resumes
                 row = f.result() if err is None else record_failure(folder.out, case, err)
             rows[case.id] = row
             computed += 1
