@@ -33,7 +33,7 @@ import scipy.sparse.linalg as spla
 import eyelens
 from eyelens import _core, geometry
 from eyelens.eye import Eye
-from eyelens.mesh import mesh_eye
+from eyelens.meshing import mesh_eye
 from eyelens.pipeline import lens_grid
 
 HERE = Path(__file__).resolve().parent

@@ -1,4 +1,4 @@
-"""Peak memory of one solve per mesh vertex: the constant behind eyelens.mesh.BYTES_PER_VERTEX.
+"""Peak memory of one solve per mesh vertex: the constant behind eyelens.meshing.BYTES_PER_VERTEX.
 
 Run:  PYTHONPATH=python python bench/memory_per_vertex.py [--sizes 0.0026 0.0004 0.0002]
 Each case runs in a fresh interpreter, which imports eyelens, reads its peak resident set
@@ -18,7 +18,7 @@ import sys
 CHILD = r"""
 import json, sys
 import eyelens.pipeline as pl
-from eyelens.mesh import mesh_eye
+from eyelens.meshing import mesh_eye
 from eyelens.scene import Scene
 def kb():
     with open("/proc/self/status") as f:

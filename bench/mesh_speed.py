@@ -1,4 +1,4 @@
-"""Mesh-generation time and size over the resolution range of ``eyelens.mesh.mesh_eye``.
+"""Mesh-generation time and size over the resolution range of ``eyelens.meshing.mesh_eye``.
 
 Run:  PYTHONPATH=python python bench/mesh_speed.py [--eye average] [--max-vertices 100000]
 Prints a Markdown table: the resolution parameter ``size`` (surface element size under the
@@ -11,7 +11,7 @@ import argparse
 import time
 
 from eyelens.geometry import eye
-from eyelens.mesh import mesh_eye
+from eyelens.meshing import mesh_eye
 
 SIZES = (0.03, 0.02, 0.012, 0.008, 0.006, 0.004, 0.0025, 0.0015, 0.001, 0.0007, 0.0005,
          0.0004, 0.0003, 0.0002)

@@ -61,9 +61,9 @@ def lens_grid(R_lens: float, step: float) -> np.ndarray:
 
 
 def eyelens_mesh(scene):
-    """The mesh eyelens solves on, as a FreeFem mesh; None if eyelens.mesh is not there yet."""
+    """The mesh eyelens solves on, as a FreeFem mesh; None if eyelens.meshing is not there yet."""
     try:
-        from eyelens.mesh import mesh_eye
+        from eyelens.meshing import mesh_eye
     except ImportError:
         return None
     eye_shape = scene.eye_shape()
@@ -193,7 +193,7 @@ def table(scene, mesh, peers, els, warms, agree, load) -> str:
         f"rtol = {scene['solver.rtol']:g}, atol = {scene['solver.atol']:g}, knots {scene['solver.knot_spacing']} cm; "
         f"eyelens relaxation `{scene['solver.relaxation']}`, the peer plain fixed point; no stresses on either side.",
         f"Mesh: {mesh.n_vertices} vertices, {len(mesh.triangles)} triangles "
-        f"({'eyelens.mesh.mesh_eye' if mesh.source == 'eyelens' else 'FreeFem buildmesh (dev fallback)'}); "
+        f"({'eyelens.meshing.mesh_eye' if mesh.source == 'eyelens' else 'FreeFem buildmesh (dev fallback)'}); "
         f"FreeFem P2: {p.eye.nodal.shape[0]} nodes.",
         f"Load jump at the lens edge: "
         f"{'exact (Gauss factors on the jump edge)' if p.exact_jump else 'smeared by the 5-point Gauss rule'}.",
@@ -243,7 +243,7 @@ def main(argv=None):
     with tempfile.TemporaryDirectory(prefix="peer_freefem_") as tmp:
         work = args.workdir or Path(tmp)
         if mesh is None:
-            print("eyelens.mesh is not available: using a FreeFem-native mesh of the same geometry",
+            print("eyelens.meshing is not available: using a FreeFem-native mesh of the same geometry",
                   file=sys.stderr)
             mesh = ffmesh.dev_mesh(shapes.Surface(scene.eye_shape()), work, size=scene["mesh.size"],
                                    lens_zone=scene["mesh.lens_zone"])

@@ -4,7 +4,7 @@
   (optionally with an interface circle rho = c), uniformly refined, curved mid-edge nodes on
   the circles.
 * :func:`eye_mesh` -- the ocular domain of an :class:`eyelens.geometry.EyeShape`. Uses
-  ``eyelens.mesh.mesh_eye`` when that module exists (the project mesher) and otherwise a simple
+  ``eyelens.meshing.mesh_eye`` when that module exists (the project mesher) and otherwise a simple
   graded gmsh mesh built here; this is the one adapter between the two.
 
 Meshes are returned as ``types.SimpleNamespace`` with the fields eyelens expects: ``points``
@@ -198,9 +198,9 @@ def _snap_to_surface(mesh, eye_shape):
 
 
 def eye_mesh(eye_shape, size=0.02):
-    """P2 mesh of the ocular domain, from ``eyelens.mesh`` if present (size on Gamma_out, cm)."""
+    """P2 mesh of the ocular domain, from ``eyelens.meshing`` if present (size on Gamma_out, cm)."""
     try:
-        from eyelens.mesh import mesh_eye
+        from eyelens.meshing import mesh_eye
     except ImportError:
         return _fallback_eye_mesh(eye_shape, size)
     import inspect

@@ -11,7 +11,7 @@ from scipy.integrate import quad
 from eyelens import pipeline
 from eyelens.errors import ParameterError
 from eyelens.geometry import eye
-from eyelens.mesh import mesh_eye
+from eyelens.meshing import mesh_eye
 from eyelens.scene import ACCURACY, KEYS_BY_NAME, PRESETS, Scene
 
 # Keys where a larger value is coarser (cheaper, less accurate).

@@ -8,7 +8,7 @@ import pytest
 import eyelens
 from eyelens import _core, geometry, pipeline
 from eyelens.errors import ParameterError
-from eyelens.mesh import mesh_eye
+from eyelens.meshing import mesh_eye
 from eyelens.scene import Scene
 
 FAST = {"output.strip": False, "output.stresses": False, "output.fields": False}

@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from eyelens import cli, files, fit, mesh, pipeline, sweep
+from eyelens import cli, files, fit, meshing, pipeline, sweep
 from eyelens.errors import ParameterError
 from eyelens.geometry import eye
 from eyelens.result import Result
@@ -76,13 +76,13 @@ THE_HANG = {"mesh.size": 0.0002, "mesh.surface_size": 0.0002, "mesh.interior_siz
 def no_gmsh(monkeypatch):
     def started(*_):
         raise AssertionError("gmsh started")
-    monkeypatch.setattr(mesh, "_run_gmsh", started)
+    monkeypatch.setattr(meshing, "_run_gmsh", started)
 
 
 def test_memory_estimate_refuses_before_gmsh(monkeypatch, no_gmsh):
     # 1.98e6 vertices: under the vertex limit, and was still meshing at 3 GB after 400 s.
     monkeypatch.delenv("EYELENS_MAX_MEMORY_GB", raising=False)
-    monkeypatch.setattr(mesh, "available_memory", lambda: 24e9)  # this machine's MemAvailable
+    monkeypatch.setattr(meshing, "available_memory", lambda: 24e9)  # this machine's MemAvailable
     msg = refused(lambda: pipeline.solve(Scene({}, **THE_HANG)), *THE_HANG, "1.98e+06 vertices", "GB",
                   "EYELENS_MAX_MEMORY_GB")
     assert "75 % of the 24 GB available" in msg
@@ -99,19 +99,19 @@ def test_memory_limit_from_the_environment(monkeypatch, no_gmsh, env, fragment):
 
 
 def mesh_eye_average(size):
-    return mesh.mesh_eye(eye("average"), size)
+    return meshing.mesh_eye(eye("average"), size)
 
 
 def test_memory_limit_can_be_raised(monkeypatch):
     monkeypatch.setenv("EYELENS_MAX_MEMORY_GB", "1000")
-    monkeypatch.setattr(mesh, "available_memory", lambda: 1e6)  # ignored once the variable is set
+    monkeypatch.setattr(meshing, "available_memory", lambda: 1e6)  # ignored once the variable is set
     assert mesh_eye_average(0.02).n_vertices > 0
 
 
 def test_bytes_per_vertex_bounds_a_measured_solve():
     # The constant (bench/memory_per_vertex.py) must stay above what a solve really takes.
     # VmHWM, not ru_maxrss: a child's ru_maxrss starts at its parent's (this pytest's) size.
-    code = ("import json, eyelens.pipeline as pl, eyelens.mesh as m\n"
+    code = ("import json, eyelens.pipeline as pl, eyelens.meshing as m\n"
             "from eyelens.scene import Scene\n"
             "m.mesh_eye(Scene().eye_shape(), 0.05)\n"
             "kb = lambda: int(next(l for l in open('/proc/self/status') if l.startswith('VmHWM:')).split()[1])\n"
@@ -119,8 +119,8 @@ def test_bytes_per_vertex_bounds_a_measured_solve():
             "print(json.dumps([n, (kb() - base) * 1024]))\n")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     n, peak = json.loads(out.splitlines()[-1])
-    assert peak < mesh.BYTES_PER_VERTEX * n, (peak / n, mesh.BYTES_PER_VERTEX)
-    assert peak > 0.5 * mesh.BYTES_PER_VERTEX * n, "the constant is far too pessimistic"
+    assert peak < meshing.BYTES_PER_VERTEX * n, (peak / n, meshing.BYTES_PER_VERTEX)
+    assert peak > 0.5 * meshing.BYTES_PER_VERTEX * n, "the constant is far too pessimistic"
 
 
 # -- input files: regular files only, at most files.MAX_TOML_BYTES --------------------------------

@@ -13,16 +13,7 @@ PACKAGE = Path(__file__).resolve().parents[1] / "python" / "eyelens"
 
 # Known cycles, each a set of modules that import each other; each entry says who removes it.
 # The test fails on a cycle that is not here, and on an entry whose cycle is gone (remove it then).
-ALLOWED_CYCLES = [
-    # plots/paper.py imports strip_average from paper.py, which imports plots.paper for its
-    # figures. Another engineer moves strip_average to post.py; REMOVE THIS ENTRY with that move.
-    {"eyelens.paper", "eyelens.plots.paper"},
-    # provenance.numbers_version imports __version__ and SOLVER_REVISION from the package, whose
-    # solve() imports pipeline, which imports provenance. Harmless at run time (the names exist
-    # before __init__ imports anything) but a cycle; outside the sweep/fit/paper work. Moving the
-    # two names to a leaf module (e.g. eyelens/version.py) removes it; REMOVE THIS ENTRY then.
-    {"eyelens", "eyelens.pipeline", "eyelens.provenance"},
-]
+ALLOWED_CYCLES: list[set[str]] = []
 
 
 def modules(root: Path = PACKAGE) -> dict[str, tuple[Path, bool]]:
@@ -129,3 +120,13 @@ def test_no_import_cycles():
     gone = [c for c in ALLOWED_CYCLES if c not in found]
     assert not new, "import cycles: " + "; ".join(_path(g, c) for c in new)
     assert not gone, f"allowed cycles that no longer exist (remove their entries): {gone}"
+
+
+def test_the_pyproject_version_is_the_package_version():
+    """pyproject.toml states the version statically; eyelens/_version.py owns it for the code."""
+    import tomllib
+
+    from eyelens._version import __version__
+
+    pyproject = tomllib.loads((PACKAGE.parents[1] / "pyproject.toml").read_text())
+    assert pyproject["project"]["version"] == __version__

@@ -10,7 +10,8 @@ from scipy.integrate import quad
 
 from eyelens.errors import ParameterError
 from eyelens.geometry import EYE_PRESETS, EyeShape, eye
-from eyelens.mesh import Mesh, mesh_eye
+from eyelens.mesh import Mesh
+from eyelens.meshing import mesh_eye
 
 COARSE = 0.02  # ~340 vertices for the average eye
 
@@ -78,7 +79,7 @@ def test_triangles_positively_oriented_and_curved_jacobian_positive(case):
 
 
 def test_orientation_fix_flips_clockwise_p2_triangles():
-    from eyelens.mesh import _orient
+    from eyelens.meshing import _orient
 
     # A curved clockwise triangle: v0 v2 v1 order of a CCW one, with its mids to match.
     pts = np.array([[0, 0], [1, 0], [0, 1], [0.5, -0.05], [0.5, 0.5], [0, 0.5]], dtype=float)
@@ -307,7 +308,7 @@ def test_meshing_keeps_pythons_sigpipe_handling():
     import subprocess
     import sys
 
-    script = ("import os\nfrom eyelens.geometry import eye\nfrom eyelens.mesh import mesh_eye\n"
+    script = ("import os\nfrom eyelens.geometry import eye\nfrom eyelens.meshing import mesh_eye\n"
               "mesh_eye(eye('average'), size=0.02)\nr, w = os.pipe()\nos.close(r)\n"
               "try:\n    os.write(w, b'x')\nexcept BrokenPipeError:\n    print('raised')\n")
     p = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=60)

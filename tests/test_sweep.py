@@ -407,21 +407,22 @@ def test_cli_sweep_and_fit_refuse_a_users_folder(tmp_path):
 def test_cases_of_another_version_are_recomputed_unless_reused(tmp_path, monkeypatch, capsys):
     """Issue 12 §3: the id is the scene's hash only, so after a solver fix a resume reused the
     old answers. The version and solver revision that computed a case are in its row."""
+    V = eyelens._version  # the owner of the revision, which provenance reads
     out = tmp_path / "o"
     sw = _sweep(n_E=3)
     run_sweep(sw, out, case_fn=fake_case, workers=0, progress=False)
-    assert {r["solver_revision"] for r in read_table(out / "table.csv")} == {eyelens.SOLVER_REVISION}
-    monkeypatch.setattr(eyelens, "SOLVER_REVISION", eyelens.SOLVER_REVISION + 1)
+    assert {r["solver_revision"] for r in read_table(out / "table.csv")} == {V.SOLVER_REVISION}
+    monkeypatch.setattr(V, "SOLVER_REVISION", V.SOLVER_REVISION + 1)
     capsys.readouterr()
     run = run_sweep(sw, out, case_fn=fake_case, workers=0, progress=True)
     err = capsys.readouterr().err
     assert run.other_versions == 3 and run.computed == 3
     assert (f"cases computed by another eyelens: 3, by eyelens {eyelens.__version__} solver revision "
-            f"{eyelens.SOLVER_REVISION - 1}, not by this eyelens {eyelens.__version__} solver revision "
-            f"{eyelens.SOLVER_REVISION}: computed again (--reuse-other-versions keeps them)") in err
-    assert {r["solver_revision"] for r in read_table(out / "table.csv")} == {eyelens.SOLVER_REVISION}
-    assert json.loads((out / "sweep.json").read_text())["version"]["solver_revision"] == eyelens.SOLVER_REVISION
-    monkeypatch.setattr(eyelens, "SOLVER_REVISION", eyelens.SOLVER_REVISION + 1)
+            f"{V.SOLVER_REVISION - 1}, not by this eyelens {eyelens.__version__} solver revision "
+            f"{V.SOLVER_REVISION}: computed again (--reuse-other-versions keeps them)") in err
+    assert {r["solver_revision"] for r in read_table(out / "table.csv")} == {V.SOLVER_REVISION}
+    assert json.loads((out / "sweep.json").read_text())["version"]["solver_revision"] == V.SOLVER_REVISION
+    monkeypatch.setattr(V, "SOLVER_REVISION", V.SOLVER_REVISION + 1)
     run = run_sweep(sw, out, case_fn=fake_case, workers=0, progress=True, reuse_other_versions=True)
     assert run.other_versions == 3 and run.computed == 0 and "kept (--reuse-other-versions)" in capsys.readouterr().err
 

@@ -7,11 +7,7 @@ after Carichino, Maki, Ross et al., "Quantifying Ocular Surface Changes with Con
 Units at the Python boundary: lengths in cm, thickness tau in micrometres, moduli and
 pressures in MPa.
 """
-__version__ = "0.1.0"
-# Bump when a change moves numbers (a solver fix, a changed tolerance or formula) without a new
-# __version__: a resumed sweep recomputes the cases that another (version, revision) computed.
-SOLVER_REVISION = 1
-
+from ._version import SOLVER_REVISION, __version__  # noqa: F401
 from .errors import EyelensError, ParameterError, SolverError  # noqa: E402
 from .scene import Scene  # noqa: E402
 

@@ -117,7 +117,7 @@ def _save_run(result, a, extras) -> Path:
 
 def cmd_geometry(a):
     from . import folders
-    from .mesh import mesh_eye
+    from .meshing import mesh_eye
     from .plots import geometry as g
 
     scene = load_scene(a.scene, a.set)

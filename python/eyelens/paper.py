@@ -20,6 +20,7 @@ import numpy as np
 
 from . import folders
 from .pool import spawn_pool
+from .post import strip_average
 from .scene import Scene, scenes_dir
 
 SCENARIOS = ("geometry", "baseline", "material", "thickness", "shapes", "heterogeneous", "mesh")
@@ -102,16 +103,6 @@ def axis_sign_change(result) -> float:
         return float("nan")
     i = k[0]
     return float(z[i] - uz[i] * (z[i + 1] - z[i]) / (uz[i + 1] - uz[i]))
-
-
-def strip_average(result, depth=0.02):
-    """(r, S_eff averaged over the outermost ``depth`` cm of the strip) (paper Fig 7C; NOTES S7)."""
-    st = result.strip
-    if math.isclose(depth, 0.02):
-        return np.asarray(st["r"]), np.asarray(st["S_eff_avg"])  # composite Gauss in the eye module
-    d = np.asarray(st["d"])
-    m = d <= depth + 1e-12
-    return np.asarray(st["r"]), np.trapezoid(st["S_eff"][:, m], d[m], axis=1) / depth
 
 
 # -- scenarios: each returns (rows, figure paths) ------------------------------------------

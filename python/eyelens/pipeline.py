@@ -147,7 +147,7 @@ def eye_model_key(scene: Scene) -> tuple:
 
 
 def _build_mesh(eye_shape, size, surface_size, interior_size, lens_zone, growth, curved):
-    from .mesh import mesh_eye
+    from .meshing import mesh_eye
 
     return mesh_eye(eye_shape, size=size, surface_size=surface_size, interior_size=interior_size,
                     lens_zone=lens_zone, growth=growth, curved=curved)

@@ -4,6 +4,8 @@ Units: lengths and displacements in cm, stresses and pressures in MPa.
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 
@@ -82,3 +84,13 @@ def summary_numbers(lens: dict, surface: dict, fields: dict) -> dict:
             out[f"{name}_abs_max"] = float(S[:, i].max())
         out["S_eff_max"] = float(np.max(fields["S_eff"]))
     return out
+
+
+def strip_average(result, depth=0.02):
+    """(r, S_eff averaged over the outermost ``depth`` cm of the strip) (paper Fig 7C; NOTES S7)."""
+    st = result.strip
+    if math.isclose(depth, 0.02):
+        return np.asarray(st["r"]), np.asarray(st["S_eff_avg"])  # composite Gauss in the eye module
+    d = np.asarray(st["d"])
+    m = d <= depth + 1e-12
+    return np.asarray(st["r"]), np.trapezoid(st["S_eff"][:, m], d[m], axis=1) / depth

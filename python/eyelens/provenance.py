@@ -11,6 +11,8 @@ import platform
 import sys
 from importlib import metadata
 
+from . import _version
+
 
 @functools.lru_cache(maxsize=1)
 def _static() -> dict:
@@ -31,10 +33,9 @@ def _static() -> dict:
 
 def numbers_version() -> dict:
     """What decides the numbers of a result: the eyelens version and its solver revision
-    (:data:`eyelens.SOLVER_REVISION`). A resumed sweep recomputes cases of another."""
-    from . import SOLVER_REVISION, __version__
-
-    return {"eyelens": __version__, "solver_revision": SOLVER_REVISION}
+    (:data:`eyelens._version.SOLVER_REVISION`, also :data:`eyelens.SOLVER_REVISION`). A resumed
+    sweep recomputes cases of another. Read at each call, so a test may patch the leaf module."""
+    return {"eyelens": _version.__version__, "solver_revision": _version.SOLVER_REVISION}
 
 
 def record() -> dict:

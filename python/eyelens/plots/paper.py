@@ -7,15 +7,10 @@ from pathlib import Path
 import matplotlib
 from matplotlib.figure import Figure
 
+from ..post import strip_average
 from . import save
 
 UM = 1e4
-
-
-def _strip_avg(result, depth=0.02):
-    from ..paper import strip_average
-
-    return strip_average(result, depth)
 
 
 def material_figure(res, ratio, rel_p, rel_s, r_strip, path) -> Path:
@@ -47,7 +42,7 @@ def thickness_figure(const, vary, path) -> Path:
     for res, style, lab in ((const, "-", r"constant $\tau$ = 100 µm"), (vary, "--", r"varying $\tau(r)$")):
         axes[0].plot(res.surface["r"], res.surface["u_n"] * UM, "k" + style, label=lab)
         axes[1].plot(res.lens["s"], res.lens["p"], "k" + style, label=lab)
-        r, s = _strip_avg(res)
+        r, s = strip_average(res)
         axes[2].plot(r, s, "k" + style, label=lab)
     axes[0].set(xlim=(0, 1.0), xlabel="eye reference r [cm]", ylabel=r"$u_n$ [µm]", title="A  normal displacement")
     axes[1].set(xlabel="lens reference r [cm]", ylabel="p [MPa]", title="B  suction pressure")
@@ -69,7 +64,7 @@ def shapes_figure(res, eyes, lenses, path) -> Path:
             axes[i, 0].plot(r.lens["s"], r.lens["eta_r"] * UM, st, label=f"{l} lens")
             axes[i, 1].plot(r.lens["s"], r.lens["p"], st)
             axes[i, 2].plot(r.surface["r"], r.surface["u_n"] * UM, st)
-            rs, s = _strip_avg(r)
+            rs, s = strip_average(r)
             axes[i, 3].plot(rs, s, st)
         axes[i, 0].set_ylabel(f"{e.replace('_', ' ')}\n" + r"$\eta_r$ [µm]")
         axes[i, 1].set_ylabel("p [MPa]")
