@@ -361,12 +361,12 @@ GOOD = dict(E_lens=0.1, nu_lens=0.49)
     (dict(grid=[0.0, 0.7]), "at least 3 points"),
     (dict(grid=[[0.0, 0.35, 0.7]]), "1-D"),
     (dict(grid=[0.0, float("nan"), 0.7]), "finite"),
-    (dict(rtol=0.0), r"lens.rtol = 0.0: allowed range is \(0, 0.01\]"),
-    (dict(rtol=0.1), "lens.rtol"),
-    (dict(atol=-1e-12), "lens.atol"),
-    (dict(E_lens=0.0), "lens.E_lens"),
-    (dict(E_lens=2e5), "lens.E_lens"),
-    (dict(nu_lens=0.5), r"lens.nu_lens = 0.5: allowed range is \[0, 0.5\)"),
+    (dict(rtol=0.0), r"solver.rtol = 0.0: allowed range is \(1e-14, 0.01\]"),  # the scene keys' names and ranges
+    (dict(rtol=0.1), "solver.rtol"),
+    (dict(atol=-1e-12), "solver.atol"),
+    (dict(E_lens=0.0), r"lens.E = 0.0: allowed range is \(1e-09, 100000\]"),
+    (dict(E_lens=2e5), "lens.E"),
+    (dict(nu_lens=0.5), r"lens.nu = 0.5: allowed range is \[0, 0.5\)"),
     (dict(integrator="rk4"), "lens.integrator"),
     (dict(r0=0.5), "lens.r0"),
 ])

@@ -272,9 +272,16 @@ def test_interior_size_below_default_surface_size_caps_it():
     assert m.meta["surface_size"] == 0.02 and m.meta["interior_size"] == 0.02
 
 
-def test_vertex_limit_message_is_actionable():
-    with pytest.raises(ParameterError, match=r"more than the limit 2e\+06"):
-        mesh_eye(eye("average"), 2e-5)
+def test_vertex_limit_message_is_actionable(monkeypatch):
+    # Every size the scene keys allow (mesh.size >= 2e-4) stays below the 2e6 limit on the
+    # average eye (the memory check refuses the finest first), so lower the limit to reach it.
+    import eyelens.meshing
+
+    monkeypatch.setattr(eyelens.meshing, "MAX_VERTICES", 1000)
+    with pytest.raises(ParameterError, match=r"more than the limit 1e\+03"):
+        mesh_eye(eye("average"), 0.004)
+    with pytest.raises(ParameterError, match=r"mesh.size = 2e-05: allowed range is \[0.0002, 0.2\]"):
+        mesh_eye(eye("average"), 2e-5)  # the scene key's range
 
 
 def test_too_coarse_for_a_sharply_curved_surface():

@@ -14,6 +14,7 @@ import numpy as np
 
 from . import _core
 from .errors import ParameterError, check_range
+from .scene import check_key
 
 Modulus = Union[float, Callable[[np.ndarray, np.ndarray], np.ndarray]]
 
@@ -76,6 +77,14 @@ def _tensor_components(S, n, t):
     return tn, tt
 
 
+def _homogeneous_modulus(E) -> float:
+    """A homogeneous modulus [MPa], checked as the scene key eye.E (whose "heterogeneous" is
+    not a modulus here: pass a callable field instead)."""
+    if isinstance(E, str):
+        raise ParameterError(f"eye.E = {E!r}: expected a modulus in MPa or a callable field E(r, z)")
+    return check_key("eye.E", E)
+
+
 class Eye:
     """Axisymmetric elastic eye on a P2 mesh.
 
@@ -95,7 +104,7 @@ class Eye:
     """
 
     def __init__(self, mesh, nu: float = 0.49, E: Modulus = 0.2, quadrature_degree: int = 6):
-        nu = check_range("eye.nu", nu, 0.0, 0.5, hi_open=True)
+        nu = check_key("eye.nu", nu)
         if isinstance(quadrature_degree, bool) or not isinstance(quadrature_degree, (int, np.integer)) \
                 or quadrature_degree not in (4, 5, 6, 8):
             raise ParameterError(f"eye.quadrature_degree = {quadrature_degree!r}: allowed values are (4, 5, 6, 8)")
@@ -125,7 +134,7 @@ class Eye:
             self._solver.set_modulus_field(values)
             self.E = E
         else:
-            self.E = check_range("eye.E", E, 0.0, np.inf, lo_open=True, hi_open=True)
+            self.E = _homogeneous_modulus(E)
             self._solver.set_modulus(self.E)
 
     def at_modulus(self, E: float) -> "Eye":
@@ -137,7 +146,7 @@ class Eye:
         """
         if callable(self.E):
             raise ParameterError("at_modulus: this eye has a modulus field; build an Eye per field")
-        E = check_range("eye.E", E, 0.0, np.inf, lo_open=True, hi_open=True)
+        E = _homogeneous_modulus(E)
         view = copy.copy(self)
         view._solver = self._solver.at_modulus(E)
         view.E = E

@@ -1,7 +1,10 @@
 """The Maki-Ross contact lens conforming to an ocular surface (paper Eqs odeT, odeRl, p).
 
-A thin layer over the C++ solver (``cpp/lens.hpp``): it checks the inputs, builds the core
-objects and returns a :class:`LensResult`. The solver shoots on ``Sigma = R_lens'(0)`` with
+A thin layer over the C++ solver (``cpp/lens.hpp``) and the lens's one Python face: it checks
+the inputs (ranges, defaults and names of the scene keys lens.E, lens.nu, solver.rtol,
+solver.atol, solver.lens_grid_step come from :data:`eyelens.scene.KEYS`), builds the core
+options (:func:`options`) and the reference grid (:func:`default_grid`) and returns a
+:class:`LensResult`; :func:`run` is the unchecked call the pipeline makes. The solver shoots on ``Sigma = R_lens'(0)`` with
 CVODE from a series start at ``r0`` and evaluates the suction pressure exactly from the ODE state
 (NOTES.md 4-5).
 
@@ -18,8 +21,7 @@ import numpy as np
 from . import _core
 from .errors import ParameterError, SolverError, check_range
 from .geometry import EyeShape, LensShape, Thickness, check_fit
-
-GRID_SPACING = 0.001  # cm, the paper's lens grid (Sec. "Numerical methods")
+from .scene import check_key, default
 
 INTEGRATORS = {
     "adams": _core.LensIntegrator.adams_fixed_point,
@@ -80,10 +82,39 @@ class LensResult:
         return float(self.s[int(np.argmin(self.p))])
 
 
-def default_grid(R_lens: float, spacing: float = GRID_SPACING) -> np.ndarray:
-    """Uniform reference grid from 0 to R_lens with (at most) the given spacing [cm]."""
-    n = max(2, math.ceil(R_lens / spacing - 1e-9))
+def default_grid(R_lens: float, spacing: float | None = None) -> np.ndarray:
+    """Uniform reference grid from 0 to R_lens [cm], round(R_lens / spacing) >= 8 intervals
+    (the grid of every solve; ``spacing`` is solver.lens_grid_step, default the paper's 0.001)."""
+    spacing = _key("solver.lens_grid_step", spacing)
+    n = max(int(round(R_lens / spacing)), 8)
     return np.linspace(0.0, R_lens, n + 1)
+
+
+def _key(name: str, value):
+    """``value`` checked as the scene key ``name``; None: the key's default."""
+    value = check_key(name, value)
+    return default(name) if value is None else value
+
+
+def options(rtol: float | None = None, atol: float | None = None, *, r0: float = 1e-4,
+            integrator: str = "adams", sigma_bracket: tuple = (0.95, 1.05), max_bracket_expansions: int = 6,
+            max_surface_slope: float = 100.0, R_lens: float | None = None) -> _core.LensOptions:
+    """The core's lens options, checked (scalar checks only: cheap). See :func:`solve`;
+    ``R_lens`` bounds r0 (r0 <= 0.1 R_lens) when given. None: the scene key's default."""
+    rtol, atol = _key("solver.rtol", rtol), _key("solver.atol", atol)
+    r0_max = math.inf if R_lens is None else 0.1 * R_lens
+    r0 = check_range("lens.r0", r0, 0.0, r0_max, lo_open=True, hi_name="0.1 lens.R_lens")
+    max_surface_slope = check_range("lens.max_surface_slope", max_surface_slope, 1.0, 1e8)
+    if integrator not in INTEGRATORS:
+        raise ParameterError(f"lens.integrator = {integrator!r}: allowed values are {tuple(INTEGRATORS)}")
+    if len(sigma_bracket) != 2:
+        raise ParameterError(f"lens.sigma_bracket = {sigma_bracket!r}: expected (lo, hi)")
+    lo = check_range("lens.sigma_bracket[0]", sigma_bracket[0], 0.0, 1.0, lo_open=True, hi_open=True)
+    hi = check_range("lens.sigma_bracket[1]", sigma_bracket[1], 1.0, 10.0, lo_open=True)
+    n_exp = int(check_range("lens.max_bracket_expansions", max_bracket_expansions, 0, 20))
+    return _core.LensOptions(rtol=rtol, atol=atol, r0=r0, sigma_lo=lo, sigma_hi=hi,
+                             max_bracket_expansions=n_exp, max_surface_slope=max_surface_slope,
+                             integrator=INTEGRATORS[integrator])
 
 
 def _check_grid(grid, R_lens: float) -> np.ndarray:
@@ -122,8 +153,9 @@ def _frozen(a) -> np.ndarray:
     return a
 
 
-def solve(eye_shape: EyeShape, lens_shape: LensShape, thickness: Thickness, E_lens: float = 0.1,
-          nu_lens: float = 0.49, grid=None, delta=None, *, rtol: float = 1e-10, atol: float = 1e-16,
+def solve(eye_shape: EyeShape, lens_shape: LensShape, thickness: Thickness, E_lens: float = default("lens.E"),
+          nu_lens: float = default("lens.nu"), grid=None, delta=None, *, rtol: float | None = None,
+          atol: float | None = None,
           r0: float = 1e-4, integrator: str = "adams", sigma_bracket: tuple = (0.95, 1.05),
           max_bracket_expansions: int = 6, max_surface_slope: float = 100.0) -> LensResult:
     """Solve the lens on the surface H = h + delta.
@@ -133,12 +165,14 @@ def solve(eye_shape: EyeShape, lens_shape: LensShape, thickness: Thickness, E_le
     eye_shape : the ocular surface h.
     lens_shape : the lens posterior g and its reference radius R_lens.
     thickness : the thickness profile tau.
-    E_lens : Young's modulus of the lens [MPa], in (0, 1e5].
-    nu_lens : Poisson's ratio of the lens, in [0, 0.5).
-    grid : reference grid, strictly increasing from 0 to R_lens [cm]; default spacing 0.001 cm.
+    E_lens : Young's modulus of the lens [MPa]: the scene key lens.E (range and default there).
+    nu_lens : Poisson's ratio of the lens: the scene key lens.nu.
+    grid : reference grid, strictly increasing from 0 to R_lens [cm]; default
+        :func:`default_grid` (spacing 0.001 cm).
     delta : None (rigid eye) or an even spline of the surface displacement, H = h + delta.
-    rtol, atol : CVODE tolerances, in (0, 1e-2]. T is ~1e-6 cm at r0, so atol must be far
-        below 1e-8 rtol for rtol to govern the error in Sigma.
+    rtol, atol : CVODE tolerances: the scene keys solver.rtol and solver.atol (None: their
+        defaults, 1e-10 and 1e-16). T is ~1e-6 cm at r0, so atol must be far below 1e-8 rtol
+        for rtol to govern the error in Sigma.
     r0 : start of the integration from the series, in (0, 0.1 R_lens] [cm].
     integrator : ``"adams"`` (fixed point, default), ``"adams_newton"`` or ``"bdf"``.
     sigma_bracket : initial shooting bracket for Sigma.
@@ -159,26 +193,22 @@ def solve(eye_shape: EyeShape, lens_shape: LensShape, thickness: Thickness, E_le
     _check_types(eye_shape, lens_shape, thickness, delta)
     check_fit(eye_shape, lens_shape)
     thickness.check_covers(lens_shape.R_lens)
-    E_lens = check_range("lens.E_lens", E_lens, 0.0, 1e5, lo_open=True)
-    nu_lens = check_range("lens.nu_lens", nu_lens, 0.0, 0.5, hi_open=True)
-    rtol = check_range("lens.rtol", rtol, 0.0, 1e-2, lo_open=True)
-    atol = check_range("lens.atol", atol, 0.0, 1e-2, lo_open=True)
-    r0 = check_range("lens.r0", r0, 0.0, 0.1 * lens_shape.R_lens, lo_open=True, hi_name="0.1 lens.R_lens")
-    max_surface_slope = check_range("lens.max_surface_slope", max_surface_slope, 1.0, 1e8)
-    if integrator not in INTEGRATORS:
-        raise ParameterError(f"lens.integrator = {integrator!r}: allowed values are {tuple(INTEGRATORS)}")
-    if len(sigma_bracket) != 2:
-        raise ParameterError(f"lens.sigma_bracket = {sigma_bracket!r}: expected (lo, hi)")
-    lo = check_range("lens.sigma_bracket[0]", sigma_bracket[0], 0.0, 1.0, lo_open=True, hi_open=True)
-    hi = check_range("lens.sigma_bracket[1]", sigma_bracket[1], 1.0, 10.0, lo_open=True)
-    n_exp = int(check_range("lens.max_bracket_expansions", max_bracket_expansions, 0, 20))
+    E_lens, nu_lens = check_key("lens.E", E_lens), check_key("lens.nu", nu_lens)
+    opt = options(rtol, atol, r0=r0, integrator=integrator, sigma_bracket=sigma_bracket,
+                  max_bracket_expansions=max_bracket_expansions, max_surface_slope=max_surface_slope,
+                  R_lens=lens_shape.R_lens)
     s = default_grid(lens_shape.R_lens) if grid is None else _check_grid(grid, lens_shape.R_lens)
+    return run(eye_shape, lens_shape, thickness, E_lens, nu_lens, s, delta, opt)
 
-    opt = _core.LensOptions(rtol=rtol, atol=atol, r0=r0, sigma_lo=lo, sigma_hi=hi,
-                            max_bracket_expansions=n_exp, max_surface_slope=max_surface_slope,
-                            integrator=INTEGRATORS[integrator])
+
+def run(eye_shape: EyeShape, lens_shape: LensShape, thickness: Thickness, E_lens: float, nu_lens: float,
+        grid: np.ndarray, delta, opt: _core.LensOptions) -> LensResult:
+    """:func:`solve` without its checks, for inputs already checked (a :class:`~eyelens.scene.Scene`'s,
+    with ``opt`` from :func:`options` and ``grid`` from :func:`default_grid`); the core still makes
+    its own sanity checks."""
     try:
-        sol = _core.solve_lens(eye_shape.core, delta, lens_shape.core, thickness.core, E_lens, nu_lens, s, opt)
+        sol = _core.solve_lens(eye_shape.core, delta, lens_shape.core, thickness.core, E_lens, nu_lens,
+                               grid, opt)
     except _core.SolverFailure as e:
         raise SolverError(str(e)) from None
     except ValueError as e:  # std::invalid_argument from checks only the core can make (H'(0) = 0)
@@ -193,7 +223,8 @@ def solve(eye_shape: EyeShape, lens_shape: LensShape, thickness: Thickness, E_le
         E_lens=E_lens, nu_lens=nu_lens)
 
 
-def solve_rigid(eye_shape: EyeShape, lens_shape: LensShape, thickness: Thickness, E_lens: float = 0.1,
-                nu_lens: float = 0.49, grid=None, rtol: float = 1e-10, atol: float = 1e-16) -> LensResult:
+def solve_rigid(eye_shape: EyeShape, lens_shape: LensShape, thickness: Thickness, E_lens: float = default("lens.E"),
+                nu_lens: float = default("lens.nu"), grid=None, rtol: float | None = None,
+                atol: float | None = None) -> LensResult:
     """The lens on the undeformed (rigid) eye, H = h. See :func:`solve` for the parameters."""
     return solve(eye_shape, lens_shape, thickness, E_lens, nu_lens, grid, None, rtol=rtol, atol=atol)

@@ -32,9 +32,10 @@ from . import _core
 from .errors import ParameterError, check_range
 from .geometry import EyeShape
 from .mesh import Mesh
+from .scene import check_key, default
 
-# Defaults: S13's example mesh is size 0.004 with 0.03 toward the equator.
-DEFAULT_SIZE = 0.004
+# The defaults and ranges of size, surface_size, interior_size, growth and lens_zone are those
+# of the scene keys mesh.* (eyelens.scene.KEYS); the sizes the mesher derives when unset:
 SURFACE_RATIO = 7.5      # surface_size / size
 INTERIOR_RATIO = 25.0    # interior_size / size
 SURFACE_CAP = 0.1        # cm; caps keep the coarsest meshes resolving the domain (~1.2 cm)
@@ -139,8 +140,10 @@ class _Sizes:
 
 
 def _check_sizes(eye, size, surface_size, interior_size, lens_zone, growth, breakpoints) -> _Sizes:
-    size = DEFAULT_SIZE if size is None else size
-    check_range("mesh.size", size, 1e-5, 0.2)
+    size = check_key("mesh.size", size)
+    size = default("mesh.size") if size is None else size
+    surface_size, interior_size = check_key("mesh.surface_size", surface_size), check_key("mesh.interior_size", interior_size)
+    growth, lens_zone = check_key("mesh.growth", growth), check_key("mesh.lens_zone", lens_zone)
     if interior_size is not None:
         check_range("mesh.interior_size", interior_size, size, 1.0, lo_name="mesh.size")
     if surface_size is None:
@@ -149,9 +152,7 @@ def _check_sizes(eye, size, surface_size, interior_size, lens_zone, growth, brea
     if interior_size is None:
         interior_size = max(min(INTERIOR_RATIO * size, INTERIOR_CAP), surface_size)
     check_range("mesh.interior_size", interior_size, surface_size, 1.0, lo_name="mesh.surface_size")
-    check_range("mesh.growth", growth, 1.02, 2.0)
-    # A lens zone reaching past the rim refines all of Gamma_out.
-    lens_zone = min(check_range("mesh.lens_zone", lens_zone, 0.0, 20.0, lo_open=True), eye.R_eye)
+    lens_zone = min(lens_zone, eye.R_eye)  # a lens zone reaching past the rim refines all of Gamma_out
     for b in breakpoints:
         check_range("mesh.breakpoints", b, 0.0, eye.R_eye, lo_open=True, hi_open=True,
                     hi_name="eye.R_eye")
@@ -240,9 +241,9 @@ def _surface_size_at(r, eye, s: _Sizes):
 
 
 # -- gmsh ------------------------------------------------------------------------------------------
-def mesh_eye(eye: EyeShape, size: float | None = DEFAULT_SIZE, *, surface_size: float | None = None,
-             interior_size: float | None = None, lens_zone: float = 0.8, growth: float = 1.25,
-             breakpoints=(), curved: bool = True) -> Mesh:
+def mesh_eye(eye: EyeShape, size: float | None = None, *, surface_size: float | None = None,
+             interior_size: float | None = None, lens_zone: float = default("mesh.lens_zone"),
+             growth: float = default("mesh.growth"), breakpoints=(), curved: bool = default("mesh.curved")) -> Mesh:
     """Mesh the ocular domain of ``eye`` with 6-node triangles whose curved edges follow h.
 
     Parameters
@@ -250,7 +251,9 @@ def mesh_eye(eye: EyeShape, size: float | None = DEFAULT_SIZE, *, surface_size: 
     eye : EyeShape
     size : float
         Element size on Gamma_out for r <= lens_zone [cm]; the resolution parameter
-        (None: 0.004, about 1,750 vertices for the average eye).
+        (None: the scene's default mesh.size, 0.0026, about 2,800 vertices for the average eye).
+        The ranges of every size are the scene keys' (mesh.size, ... in eyelens.scene.KEYS),
+        and each size must be at least the one before it.
     surface_size : float, optional
         Element size on Gamma_out at r = R_eye [cm] (default 7.5 * size, at most 0.1 and
         at most interior_size).
@@ -289,8 +292,7 @@ def mesh_eye(eye: EyeShape, size: float | None = DEFAULT_SIZE, *, surface_size: 
     """
     if not isinstance(eye, EyeShape):
         raise ParameterError(f"eye: expected an EyeShape, got {type(eye).__name__}")
-    if not isinstance(curved, (bool, np.bool_)):
-        raise ParameterError(f"mesh.curved = {curved!r}: expected true or false")
+    curved = check_key("mesh.curved", curved)
     s = _check_sizes(eye, size, surface_size, interior_size, lens_zone, growth, tuple(breakpoints))
     _check_cost(eye, s)
     pieces = _pieces(eye, s.lens_zone, tuple(breakpoints))

@@ -139,7 +139,7 @@ KEYS = [
     Key("solver.omega", 1.0, "-", "relaxation factor (fixed), Aitken's first factor, or Anderson's mixing factor (capped at 1)", _num(1e-3, 2.0, lo_open=True)),
     Key("solver.knot_spacing", 0.04, "cm", "knot spacing of the smoothing spline of the deformed surface (NOTES S1)", _num(2e-3, 0.5)),
     Key("solver.rtol", None, "-", "relative tolerance of the lens ODE (default from accuracy)", _opt_num(1e-14, 1e-2, lo_open=True)),
-    Key("solver.atol", None, "cm", "absolute tolerance of the lens ODE (default from accuracy)", _opt_num(1e-18, 1e-2, lo_open=True)),
+    Key("solver.atol", None, "cm", "absolute tolerance of the lens ODE (default from accuracy)", _opt_num(0.0, 1e-2, lo_open=True)),
     Key("solver.lens_grid_step", None, "cm", "spacing of the lens reference grid for outputs and the pressure (paper 0.001; default from accuracy)", _opt_num(1e-5, 0.05, lo_open=True)),
     # -- outputs -----------------------------------------------------------------------------
     Key("output.stresses", True, "-", "recover stresses in the eye", _bool),
@@ -168,6 +168,20 @@ PRESETS = {
     "accurate": {"mesh.size": 0.0013, "mesh.quadrature_degree": 8, "solver.eps": 1e-8, "solver.rtol": 1e-12,
                  "solver.atol": 1e-17, "solver.lens_grid_step": 0.0005, "output.strip_step": 0.0025},
 }
+
+
+def check_key(name: str, value):
+    """``value`` checked by the rule of the scene key ``name`` (its type and range) and returned
+    as the scene would store it; the lower-level APIs (lens, eye, meshing) check with this, so
+    a key's range and name have one owner, this table."""
+    return KEYS_BY_NAME[name].check(name, plain(value))
+
+
+def default(name: str):
+    """The value an unset key takes in a scene without ``accuracy``: its default, or the default
+    accuracy preset's value (``default("mesh.size")`` is the balanced 0.0026)."""
+    d = KEYS_BY_NAME[name].default
+    return PRESETS[KEYS_BY_NAME["accuracy"].default][name] if d is None and name in PRESETS["balanced"] else d
 
 
 # Names under which keys are grouped (lens, lens.thickness, ...): an empty table of that name
@@ -238,7 +252,7 @@ class Scene:
         for name, v in given.items():
             if name not in KEYS_BY_NAME:
                 raise ParameterError(f"unknown scene key {show(name)}; see docs/scene.md for the keys")
-            values[name] = KEYS_BY_NAME[name].check(name, plain(v))
+            values[name] = check_key(name, v)
         self._given = set(given)
         self._values = values
         self._check_consistency()
