@@ -34,7 +34,7 @@ import eyelens
 from eyelens import _core, geometry
 from eyelens.eye import Eye
 from eyelens.meshing import mesh_eye
-from eyelens.pipeline import lens_grid
+from eyelens.lens import default_grid as lens_grid
 
 HERE = Path(__file__).resolve().parent
 

@@ -56,8 +56,9 @@ def make_scene(accuracy: str, size: float | None, stresses: bool, relaxation: st
 
 
 def lens_grid(R_lens: float, step: float) -> np.ndarray:
-    n = max(int(round(R_lens / step)), 8)  # the same grid eyelens uses
-    return np.linspace(0.0, R_lens, n + 1)
+    from eyelens.lens import default_grid  # the same grid eyelens uses
+
+    return default_grid(R_lens, step)
 
 
 def eyelens_mesh(scene):

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from eyelens import pipeline
+from eyelens import pipeline, post
 from eyelens.errors import ParameterError
 from eyelens.geometry import eye
 from eyelens.meshing import mesh_eye
@@ -135,7 +135,7 @@ def test_straight_sided_and_curved_eyes_agree_to_the_discretisation_error():
 
 
 def test_strip_radii_cover_the_range_and_end_at_r_max():
-    r = pipeline.strip_radii(0.0025, 1.2)
+    r = post.strip_radii(0.0025, 1.2)
     assert r[0] == 0.0 and r[-1] == 1.0 and r.size == 401
-    r = pipeline.strip_radii(0.003, 0.9)  # an eye smaller than 1 cm: up to R_eye
+    r = post.strip_radii(0.003, 0.9)  # an eye smaller than 1 cm: up to R_eye
     assert r[-1] == 0.9 and math.isclose(np.diff(r).max(), 0.9 / 300)

@@ -14,6 +14,7 @@ import pytest
 import eyelens
 from eyelens import Scene, _core
 from eyelens import pipeline as P
+from eyelens.lens import default_grid
 
 pytestmark = pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc/self/statm")
 MIB = 2**20
@@ -44,7 +45,7 @@ def test_repeated_pipeline_solves_keep_memory_flat():
 
 def test_repeated_core_solves_keep_memory_flat():
     eye_shape, lens_shape, tau = SCENE.eye_shape(), SCENE.lens_shape(), SCENE.thickness()
-    grid = list(P.lens_grid(lens_shape.R_lens, SCENE["solver.lens_grid_step"]))
+    grid = list(default_grid(lens_shape.R_lens, SCENE["solver.lens_grid_step"]))
     model = P._eye_model(*P.eye_model_key(SCENE)).at_modulus(SCENE["eye.E"])  # the cache holds E = 1
     lens_opt, opt = P.lens_options(SCENE), P.coupling_options(SCENE)
 

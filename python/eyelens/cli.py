@@ -117,13 +117,13 @@ def _save_run(result, a, extras) -> Path:
 
 def cmd_geometry(a):
     from . import folders
-    from .meshing import mesh_eye
+    from .pipeline import mesh_for
     from .plots import geometry as g
 
     scene = load_scene(a.scene, a.set)
-    eye = scene.eye_shape()
+    eye = scene.geometry.eye
     with folders.staged(a.out, "geometry", overwrite=a.overwrite) as out:
-        mesh = mesh_eye(eye, size=scene["mesh.size"])
+        mesh = mesh_for(scene)  # every mesh key, as `eyelens run` meshes
         paths = [g.eye_geometry_figure(out / "eye_geometry.png"), g.thickness_figure(out / "thickness.png"),
                  g.mesh_figure(mesh, out / "mesh.png")]
         if eye.R_s == eye.R_eye:  # the heterogeneous field is defined on these eyes only

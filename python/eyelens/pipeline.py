@@ -1,4 +1,8 @@
-"""Run one scene: scene -> geometry -> mesh -> solver -> result.
+"""Run one scene: scene -> geometry -> mesh -> solver -> post-processing -> result.
+
+:func:`solve` is the orchestrator: it reads the scene once (its values and its cached
+geometry), then calls each stage's module in that order, never going back to an earlier one
+(tests/test_module_order.py traces it).
 
 >>> import eyelens
 >>> result = eyelens.solve()          # the paper's baseline
@@ -15,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import _core, post, provenance
+from . import _core, lens, post, provenance
 from .errors import ParameterError, SolverError
 from .result import Result
 from .scene import Scene
@@ -54,16 +58,13 @@ def as_scene(scene) -> Scene:
     raise ParameterError(f"scene: expected a Scene, dict or TOML path, got {type(scene).__name__}")
 
 
-def lens_grid(R_lens: float, step: float) -> np.ndarray:
-    n = max(int(round(R_lens / step)), 8)
-    return np.linspace(0.0, R_lens, n + 1)
+def lens_options(scene):
+    """The core's lens options of a scene (or of its :meth:`~Scene.resolved` values)."""
+    return lens.options(scene["solver.rtol"], scene["solver.atol"])
 
 
-def lens_options(scene: Scene):
-    return _core.LensOptions(rtol=scene["solver.rtol"], atol=scene["solver.atol"])
-
-
-def coupling_options(scene: Scene):
+def coupling_options(scene):
+    """The core's coupling options of a scene (or of its :meth:`~Scene.resolved` values)."""
     return _core.CouplingOptions(
         eps=scene["solver.eps"], max_iterations=scene["solver.max_iterations"],
         relaxation=scene["solver.relaxation"], omega=scene["solver.omega"],
@@ -138,7 +139,12 @@ MESH_KEYS = ("mesh.size", "mesh.surface_size", "mesh.interior_size", "mesh.lens_
 
 def mesh_key(scene: Scene) -> tuple:
     """Everything the mesh depends on (the key of the mesh cache)."""
-    return (scene.eye_shape(),) + tuple(scene[k] for k in MESH_KEYS)
+    return (scene.geometry.eye,) + tuple(scene[k] for k in MESH_KEYS)
+
+
+def mesh_for(scene) -> "Mesh":  # noqa: F821
+    """The mesh that :func:`solve` solves the scene on (every mesh key), from the same cache."""
+    return _mesh(*mesh_key(as_scene(scene)))
 
 
 def eye_model_key(scene: Scene) -> tuple:
@@ -196,13 +202,24 @@ def lens_dict(L) -> dict:
     return d
 
 
-def surface_slopes(eye_shape, R, delta) -> dict:
-    """H' and H'' of the surface the lens sat on, at the deformed lens points R."""
-    _, h1, h2 = eye_shape.eval(R)
-    if delta is not None:
-        _, d1, d2 = delta.eval(np.asarray(R))
-        h1, h2 = h1 + d1, h2 + d2
-    return {"H_1": h1, "H_2": h2}
+class _Plan:
+    """What a solve reads from its scene, read once before any stage runs: the resolved values,
+    the geometry and the cache keys."""
+
+    def __init__(self, scene: Scene):
+        self.scene = scene
+        self.v = scene.resolved()
+        self.scene_dict = scene.to_dict()
+        self.geo = g = scene.geometry
+        self.rigid, self.heterogeneous = scene.rigid, scene.heterogeneous
+        self.mesh_key = None if self.rigid else mesh_key(scene)
+        self.model_key = None if self.rigid else eye_model_key(scene)
+        self.cores = (g.eye.core, g.lens.core, g.thickness.core)  # the geometry as the core takes it
+
+    def lens_args(self) -> tuple:
+        """(eye, lens shape, thickness, E_lens, nu_lens, grid, lens options) as the core takes them."""
+        grid = lens.default_grid(self.geo.lens.R_lens, self.v["solver.lens_grid_step"])
+        return (*self.cores, self.v["lens.E"], self.v["lens.nu"], list(grid), lens_options(self.v))
 
 
 def solve(scene=None, *, progress=None) -> Result:
@@ -220,97 +237,80 @@ def solve(scene=None, *, progress=None) -> Result:
     stages release the GIL, so threads overlap there; solves on one factorization take turns
     only in its triangular solves.
     """
-    scene = as_scene(scene)
-    st = Stages()
-    eye_shape, lens_shape, tau = scene.eye_shape(), scene.lens_shape(), scene.thickness()
-    grid = lens_grid(lens_shape.R_lens, scene["solver.lens_grid_step"])
-    args = (eye_shape.core, lens_shape.core, tau.core, scene["lens.E"], scene["lens.nu"], list(grid))
-    if scene.rigid:
-        with st("lens"):
-            L = _call(_core.solve_lens, eye_shape.core, None, *args[1:], lens_options(scene))
-        lens = lens_dict(L)
-        lens.update(surface_slopes(eye_shape, lens["R"], None))
-        summary = {"converged": True, "iterations": 0, "stop_reason": "rigid eye: lens only",
-                   **post.summary_numbers(lens, {}, {}), "n_vertices": 0, "n_dofs": 0, "warnings": []}
-        return _finish(scene, st, summary, lens=lens)
+    plan, st = _Plan(as_scene(scene)), Stages()             # scene, geometry
+    if plan.rigid:
+        return _solve_rigid(plan, st)
+    mesh, mesh_numbers = _mesh_stage(plan, st)              # meshing, mesh
+    model = _eye_stage(plan, st)                            # eye (assembly, factorization)
+    sol = _couple(plan, model, progress, st)                # _core coupling
+    eye_out = post.eye_outputs(model, mesh, np.asarray(sol.u), plan.geo.eye, plan.v, st)  # post (via eye)
+    with st("output"):
+        lens_out = lens_dict(sol.lens)
+        lens_out.update(post.surface_slopes(plan.geo.eye, lens_out["R"], sol.delta))
+        if plan.v["output.fields"]:  # u_n after u, before the stresses (the order of the saved arrays)
+            f = eye_out["fields"]
+            u_n = post.interior_normal_displacement(mesh.points, f["u"], plan.geo.eye)
+            eye_out["fields"] = {**{k: f[k] for k in ("points", "triangles", "u")}, "u_n": u_n, **f}
+        summary = {"converged": sol.converged, "iterations": sol.iterations, "stop_reason": sol.stop_reason,
+                   "lens_rtol": sol.lens_rtol,
+                   **post.summary_numbers(lens_out, eye_out["surface"], eye_out["fields"]),
+                   "n_vertices": mesh_numbers["n_vertices"], "n_dofs": eye_out.pop("n_dofs"),
+                   "max_edge_length": mesh_numbers["max_edge_length"],
+                   "eye_strain_max": post.eye_strain_max(eye_out.pop("strains"))}
+        summary["warnings"] = post.warnings_for(summary)
+    history = {"du": np.asarray(sol.du), "dp": np.asarray(sol.dp), "omega": np.asarray(sol.omega)}
+    if not plan.v["output.fields"]:
+        eye_out["fields"] = {}
+    return _finish(plan, st, summary, lens=lens_out, history=history, **eye_out)  # provenance, result
 
+
+def _solve_rigid(plan: _Plan, st: Stages) -> Result:
+    """The lens on the undeformed eye: no mesh, no eye model."""
+    *_, E_lens, nu_lens, grid, options = plan.lens_args()
+    with st("lens"):
+        L = lens.run(plan.geo.eye, plan.geo.lens, plan.geo.thickness, E_lens, nu_lens, grid, None, options)
+    lens_out = lens_dict(L)
+    lens_out.update(post.surface_slopes(plan.geo.eye, lens_out["R"], None))
+    summary = {"converged": True, "iterations": 0, "stop_reason": "rigid eye: lens only",
+               **post.summary_numbers(lens_out, {}, {}), "n_vertices": 0, "n_dofs": 0, "warnings": []}
+    return _finish(plan, st, summary, lens=lens_out)
+
+
+def _mesh_stage(plan: _Plan, st: Stages):
+    """The cached mesh and the numbers the summary reports of it."""
     with st("mesh"):
-        mesh = _mesh(*mesh_key(scene))
-    model, built = _eye_model.get(*eye_model_key(scene))
+        mesh = _mesh(*plan.mesh_key)
+    return mesh, {"n_vertices": int(mesh.n_vertices), "max_edge_length": float(mesh.max_edge_length)}
+
+
+def _eye_stage(plan: _Plan, st: Stages):
+    """The cached factorized eye (its core solver), viewed at the scene's modulus when homogeneous."""
+    model, built = _eye_model.get(*plan.model_key)
     if built:  # not reused
         st.t["assembly"] += model.timings["assembly"]
         st.t["factorization"] += model.timings["analysis"] + model.timings["factorization"]
-    if not scene.heterogeneous:
-        model = model.at_modulus(scene["eye.E"])
+    return model if plan.heterogeneous else model.at_modulus(plan.v["eye.E"])
 
+
+def _couple(plan: _Plan, model, progress, st: Stages):
+    """The staggered lens-eye fixed point in the core."""
+    v = plan.v
+    solver = model.solver                                   # eye
+    args = plan.lens_args()                                 # lens: grid and options
     try:
-        sol = _core.solve_coupled(model.solver, *args, lens_options(scene), coupling_options(scene), progress)
+        sol = _core.solve_coupled(solver, *args, coupling_options(v), progress)
     except _core.SolverFailure as e:
         if e.kind == "mesh":  # too few surface nodes for the spline of H: an input problem
-            raise ParameterError(f"mesh.size = {scene['mesh.size']} with solver.knot_spacing = "
-                                 f"{scene['solver.knot_spacing']}: {e}") from None
+            raise ParameterError(f"mesh.size = {v['mesh.size']} with solver.knot_spacing = "
+                                 f"{v['solver.knot_spacing']}: {e}") from None
         raise SolverError(str(e)) from None
     st.t["lens"] += sol.lens_seconds
     st.t["eye_solve"] += sol.eye_seconds
     st.t["spline"] += sol.spline_seconds
-
-    with st("output"):
-        lens = lens_dict(sol.lens)
-        lens.update(surface_slopes(eye_shape, lens["R"], sol.delta))
-        u = np.asarray(sol.u)
-        prof = model.surface_profile(u, eye_shape)
-        surface = {"r": prof["r"], "u_r": prof["u_r"], "u_z": prof["u_z"], "u_n": prof["u_n"],
-                   "u_abs": prof["norm"]}
-        fields = {"points": mesh.points, "triangles": mesh.triangles, "u": u}
-        if scene["output.fields"]:
-            fields["u_n"] = post.interior_normal_displacement(mesh.points, u, eye_shape)
-    strip = {}
-    if scene["output.stresses"]:
-        with st("stresses"):
-            S, S_eff = model.stresses(u)
-        fields.update(S=S, S_eff=S_eff)
-        if scene["output.strip"]:
-            with st("strip"):
-                strip = _strip(model, u, eye_shape, S, scene["output.strip_step"])
-    with st("output"):
-        summary = {"converged": sol.converged, "iterations": sol.iterations, "stop_reason": sol.stop_reason,
-                   "lens_rtol": sol.lens_rtol,
-                   **post.summary_numbers(lens, surface, fields),
-                   "n_vertices": int(mesh.n_vertices), "n_dofs": int(model.n_dofs),
-                   "max_edge_length": float(mesh.max_edge_length),
-                   "eye_strain_max": post.eye_strain_max(model.solver.strains_at_quadrature(u))}
-        summary["warnings"] = post.warnings_for(summary)
-    history = {"du": np.asarray(sol.du), "dp": np.asarray(sol.dp), "omega": np.asarray(sol.omega)}
-    if not scene["output.fields"]:
-        fields = {}
-    return _finish(scene, st, summary, lens=lens, surface=surface, fields=fields, strip=strip,
-                   history=history)
+    return sol
 
 
-STRIP_R_MAX = 1.0                         # foot points of the strip up to here [cm] (covers the lens zone)
-STRIP_D = np.linspace(0.0, 0.05, 26)      # depths, 0.002 cm apart: 0.02 cm is a grid depth
-
-
-def strip_radii(step: float, R_eye: float) -> np.ndarray:
-    """Foot points 0, step, ... of the strip, up to min(1 cm, R_eye) (the end included)."""
-    r_max = min(STRIP_R_MAX, R_eye)
-    return np.linspace(0.0, r_max, max(int(round(r_max / step)), 1) + 1)
-
-
-def _strip(model, u, eye_shape, S, step) -> dict:
-    st = model.strip(u, eye_shape, STRIP_D, strip_radii(step, eye_shape.R_eye), S=S)
-    return {"r": st["r"], "d": st["depths"], "S_tn": st["S_tn"], "S_tt": st["S_tt"], "S_eff": st["S_eff"],
-            "S_eff_avg": st["S_eff_avg"]}
-
-
-def _call(fn, *args):
-    try:
-        return fn(*args)
-    except _core.SolverFailure as e:
-        raise SolverError(str(e)) from None
-
-
-def _finish(scene, st, summary, **groups) -> Result:
+def _finish(plan: _Plan, st, summary, **groups) -> Result:
     summary.update(st.report())
     summary["provenance"] = provenance.record()
-    return Result(scene=scene.to_dict(), summary=summary, **groups)
+    return Result(scene=plan.scene_dict, summary=summary, **groups)

@@ -86,6 +86,51 @@ def summary_numbers(lens: dict, surface: dict, fields: dict) -> dict:
     return out
 
 
+def eye_outputs(model, mesh, u, eye_shape, v, st) -> dict:
+    """Everything the eye model gives of the solution u: the surface profile, the fields, the
+    stresses and the strip, the strains (for the summary) and the number of unknowns. ``v``:
+    the scene's resolved values (output.*); ``st``: the pipeline's stage timer."""
+    with st("output"):
+        prof = model.surface_profile(u, eye_shape)
+    surface = {"r": prof["r"], "u_r": prof["u_r"], "u_z": prof["u_z"], "u_n": prof["u_n"], "u_abs": prof["norm"]}
+    fields = {"points": mesh.points, "triangles": mesh.triangles, "u": u}
+    strip = {}
+    if v["output.stresses"]:
+        with st("stresses"):
+            S, S_eff = model.stresses(u)
+        fields.update(S=S, S_eff=S_eff)
+        if v["output.strip"]:
+            with st("strip"):
+                strip = _strip(model, u, eye_shape, S, v["output.strip_step"])
+    return {"surface": surface, "fields": fields, "strip": strip, "n_dofs": int(model.n_dofs),
+            "strains": model.solver.strains_at_quadrature(u)}
+
+
+STRIP_R_MAX = 1.0                         # foot points of the strip up to here [cm] (covers the lens zone)
+STRIP_D = np.linspace(0.0, 0.05, 26)      # depths, 0.002 cm apart: 0.02 cm is a grid depth
+
+
+def strip_radii(step: float, R_eye: float) -> np.ndarray:
+    """Foot points 0, step, ... of the strip, up to min(1 cm, R_eye) (the end included)."""
+    r_max = min(STRIP_R_MAX, R_eye)
+    return np.linspace(0.0, r_max, max(int(round(r_max / step)), 1) + 1)
+
+
+def _strip(model, u, eye_shape, S, step) -> dict:
+    st = model.strip(u, eye_shape, STRIP_D, strip_radii(step, eye_shape.R_eye), S=S)
+    return {"r": st["r"], "d": st["depths"], "S_tn": st["S_tn"], "S_tt": st["S_tt"], "S_eff": st["S_eff"],
+            "S_eff_avg": st["S_eff_avg"]}
+
+
+def surface_slopes(eye_shape, R, delta) -> dict:
+    """H' and H'' of the surface the lens sat on, at the deformed lens points R."""
+    _, h1, h2 = eye_shape.eval(R)
+    if delta is not None:
+        _, d1, d2 = delta.eval(np.asarray(R))
+        h1, h2 = h1 + d1, h2 + d2
+    return {"H_1": h1, "H_2": h2}
+
+
 def strip_average(result, depth=0.02):
     """(r, S_eff averaged over the outermost ``depth`` cm of the strip) (paper Fig 7C; NOTES S7)."""
     st = result.strip

@@ -11,6 +11,7 @@ out-of-range values raise :class:`~eyelens.errors.ParameterError` naming the key
 """
 from __future__ import annotations
 
+import functools
 import json
 import math
 import re
@@ -30,6 +31,15 @@ class Key:
     unit: str
     doc: str
     check: Callable[[str, Any], Any]
+
+
+@dataclass(frozen=True, eq=False)
+class SceneGeometry:
+    """The model objects of a scene, built once (:attr:`Scene.geometry`)."""
+
+    eye: geometry.EyeShape
+    lens: geometry.LensShape
+    thickness: geometry.Thickness
 
 
 def _num(lo, hi, lo_open=False, hi_open=False):
@@ -274,6 +284,11 @@ class Scene:
     def set(self, name: str, value) -> "Scene":
         return self.replace(**{name: value})
 
+    def resolved(self) -> dict:
+        """Flat dict of every key's value as the run uses it (defaults and presets filled in;
+        None where a key is unset and has no default)."""
+        return {k: self[k] for k in self._values}
+
     def to_dict(self, resolved: bool = True) -> dict:
         """Nested dict; ``resolved`` fills in defaults and presets (what the run used)."""
         flat = {k: self[k] for k in self._values} if resolved else \
@@ -286,11 +301,30 @@ class Scene:
     def __repr__(self):
         return f"Scene({json.dumps(self.to_dict(resolved=False))})"
 
+    def __getstate__(self):
+        """Pickled without the cached geometry (its core objects are rebuilt on demand)."""
+        return {k: v for k, v in self.__dict__.items() if k != "geometry"}
+
     @staticmethod
     def from_toml(path) -> "Scene":
         return Scene(read_toml(path, "scene file"))
 
     # -- model objects -----------------------------------------------------------------------
+    @functools.cached_property
+    def geometry(self) -> SceneGeometry:
+        """The eye shape, lens shape and thickness, built and checked together once per scene
+        (the consistency check builds them; every solve of the scene uses these)."""
+        eye = self.eye_shape()
+        if self["lens.R_lens"] >= eye.R_eye:  # before the lens shape, whose own checks would mislead
+            raise ParameterError(
+                f"lens.R_lens = {self['lens.R_lens']}: must be < eye.R_eye = {eye.R_eye} cm "
+                "(the lens must lie on the modelled ocular surface)")
+        lens = self.lens_shape()
+        geometry.check_fit(eye, lens)
+        tau = self.thickness()
+        tau.check_covers(lens.R_lens)
+        return SceneGeometry(eye, lens, tau)
+
     def eye_shape(self) -> geometry.EyeShape:
         over = {k: self[f"eye.{k}"] for k in ("K_c", "e2", "R_s") if self[f"eye.{k}"] is not None}
         for k in ("R_eye", "r_cornea", "r_sclera", "sag"):
@@ -322,14 +356,7 @@ class Scene:
             for k in ("lens.thickness.r", "lens.thickness.tau_um"):
                 if self[k] is None:
                     raise ParameterError(f"{k} is required when lens.thickness.profile = \"tabulated\"")
-        eye = self.eye_shape()
-        if self["lens.R_lens"] >= eye.R_eye:  # before the lens shape, whose own checks would mislead
-            raise ParameterError(
-                f"lens.R_lens = {self['lens.R_lens']}: must be < eye.R_eye = {eye.R_eye} cm "
-                "(the lens must lie on the modelled ocular surface)")
-        lens = self.lens_shape()
-        geometry.check_fit(eye, lens)
-        self.thickness().check_covers(lens.R_lens)
+        eye, lens = self.geometry.eye, self.geometry.lens
         if self.heterogeneous and not math.isclose(eye.R_s, eye.R_eye):
             raise ParameterError(
                 f"eye.E = \"heterogeneous\" is defined only for eyes with eye.R_s = eye.R_eye "
