@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 import eyelens
-from eyelens import _core, pipeline
+from eyelens import _core, lens, pipeline
 from eyelens.eye import Eye
 from eyelens.scene import Scene
 
@@ -165,8 +165,8 @@ def test_assembly_and_factorization_release_the_gil(balanced):
 def test_the_coupled_solve_releases_the_gil_and_calls_back_with_it(balanced):
     s, _ = balanced
     model = pipeline._eye_model(*pipeline.eye_model_key(s)).at_modulus(s["eye.E"])
-    eye_shape, lens_shape, tau = s.eye_shape(), s.lens_shape(), s.thickness()
-    grid = list(pipeline.lens_grid(lens_shape.R_lens, s["solver.lens_grid_step"]))
+    eye_shape, lens_shape, tau = s.geometry.eye, s.geometry.lens, s.geometry.thickness
+    grid = list(lens.default_grid(lens_shape.R_lens, s["solver.lens_grid_step"]))
     seen = []
 
     def run():
