@@ -33,8 +33,8 @@ import scipy.sparse.linalg as spla
 import eyelens
 from eyelens import _core, geometry
 from eyelens.eye import Eye
-from eyelens.mesh import mesh_eye
-from eyelens.pipeline import lens_grid
+from eyelens.meshing import mesh_eye
+from eyelens.lens import default_grid as lens_grid
 
 HERE = Path(__file__).resolve().parent
 

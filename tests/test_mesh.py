@@ -10,7 +10,8 @@ from scipy.integrate import quad
 
 from eyelens.errors import ParameterError
 from eyelens.geometry import EYE_PRESETS, EyeShape, eye
-from eyelens.mesh import Mesh, mesh_eye
+from eyelens.mesh import Mesh
+from eyelens.meshing import mesh_eye
 
 COARSE = 0.02  # ~340 vertices for the average eye
 
@@ -78,7 +79,7 @@ def test_triangles_positively_oriented_and_curved_jacobian_positive(case):
 
 
 def test_orientation_fix_flips_clockwise_p2_triangles():
-    from eyelens.mesh import _orient
+    from eyelens.meshing import _orient
 
     # A curved clockwise triangle: v0 v2 v1 order of a CCW one, with its mids to match.
     pts = np.array([[0, 0], [1, 0], [0, 1], [0.5, -0.05], [0.5, 0.5], [0, 0.5]], dtype=float)
@@ -271,9 +272,16 @@ def test_interior_size_below_default_surface_size_caps_it():
     assert m.meta["surface_size"] == 0.02 and m.meta["interior_size"] == 0.02
 
 
-def test_vertex_limit_message_is_actionable():
-    with pytest.raises(ParameterError, match=r"more than the limit 2e\+06"):
-        mesh_eye(eye("average"), 2e-5)
+def test_vertex_limit_message_is_actionable(monkeypatch):
+    # Every size the scene keys allow (mesh.size >= 2e-4) stays below the 2e6 limit on the
+    # average eye (the memory check refuses the finest first), so lower the limit to reach it.
+    import eyelens.meshing
+
+    monkeypatch.setattr(eyelens.meshing, "MAX_VERTICES", 1000)
+    with pytest.raises(ParameterError, match=r"more than the limit 1e\+03"):
+        mesh_eye(eye("average"), 0.004)
+    with pytest.raises(ParameterError, match=r"mesh.size = 2e-05: allowed range is \[0.0002, 0.2\]"):
+        mesh_eye(eye("average"), 2e-5)  # the scene key's range
 
 
 def test_too_coarse_for_a_sharply_curved_surface():
@@ -307,7 +315,7 @@ def test_meshing_keeps_pythons_sigpipe_handling():
     import subprocess
     import sys
 
-    script = ("import os\nfrom eyelens.geometry import eye\nfrom eyelens.mesh import mesh_eye\n"
+    script = ("import os\nfrom eyelens.geometry import eye\nfrom eyelens.meshing import mesh_eye\n"
               "mesh_eye(eye('average'), size=0.02)\nr, w = os.pipe()\nos.close(r)\n"
               "try:\n    os.write(w, b'x')\nexcept BrokenPipeError:\n    print('raised')\n")
     p = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=60)

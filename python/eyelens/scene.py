@@ -11,6 +11,7 @@ out-of-range values raise :class:`~eyelens.errors.ParameterError` naming the key
 """
 from __future__ import annotations
 
+import functools
 import json
 import math
 import re
@@ -30,6 +31,15 @@ class Key:
     unit: str
     doc: str
     check: Callable[[str, Any], Any]
+
+
+@dataclass(frozen=True, eq=False)
+class SceneGeometry:
+    """The model objects of a scene, built once (:attr:`Scene.geometry`)."""
+
+    eye: geometry.EyeShape
+    lens: geometry.LensShape
+    thickness: geometry.Thickness
 
 
 def _num(lo, hi, lo_open=False, hi_open=False):
@@ -139,7 +149,7 @@ KEYS = [
     Key("solver.omega", 1.0, "-", "relaxation factor (fixed), Aitken's first factor, or Anderson's mixing factor (capped at 1)", _num(1e-3, 2.0, lo_open=True)),
     Key("solver.knot_spacing", 0.04, "cm", "knot spacing of the smoothing spline of the deformed surface (NOTES S1)", _num(2e-3, 0.5)),
     Key("solver.rtol", None, "-", "relative tolerance of the lens ODE (default from accuracy)", _opt_num(1e-14, 1e-2, lo_open=True)),
-    Key("solver.atol", None, "cm", "absolute tolerance of the lens ODE (default from accuracy)", _opt_num(1e-18, 1e-2, lo_open=True)),
+    Key("solver.atol", None, "cm", "absolute tolerance of the lens ODE (default from accuracy)", _opt_num(0.0, 1e-2, lo_open=True)),
     Key("solver.lens_grid_step", None, "cm", "spacing of the lens reference grid for outputs and the pressure (paper 0.001; default from accuracy)", _opt_num(1e-5, 0.05, lo_open=True)),
     # -- outputs -----------------------------------------------------------------------------
     Key("output.stresses", True, "-", "recover stresses in the eye", _bool),
@@ -168,6 +178,20 @@ PRESETS = {
     "accurate": {"mesh.size": 0.0013, "mesh.quadrature_degree": 8, "solver.eps": 1e-8, "solver.rtol": 1e-12,
                  "solver.atol": 1e-17, "solver.lens_grid_step": 0.0005, "output.strip_step": 0.0025},
 }
+
+
+def check_key(name: str, value):
+    """``value`` checked by the rule of the scene key ``name`` (its type and range) and returned
+    as the scene would store it; the lower-level APIs (lens, eye, meshing) check with this, so
+    a key's range and name have one owner, this table."""
+    return KEYS_BY_NAME[name].check(name, plain(value))
+
+
+def default(name: str):
+    """The value an unset key takes in a scene without ``accuracy``: its default, or the default
+    accuracy preset's value (``default("mesh.size")`` is the balanced 0.0026)."""
+    d = KEYS_BY_NAME[name].default
+    return PRESETS[KEYS_BY_NAME["accuracy"].default][name] if d is None and name in PRESETS["balanced"] else d
 
 
 # Names under which keys are grouped (lens, lens.thickness, ...): an empty table of that name
@@ -238,7 +262,7 @@ class Scene:
         for name, v in given.items():
             if name not in KEYS_BY_NAME:
                 raise ParameterError(f"unknown scene key {show(name)}; see docs/scene.md for the keys")
-            values[name] = KEYS_BY_NAME[name].check(name, plain(v))
+            values[name] = check_key(name, v)
         self._given = set(given)
         self._values = values
         self._check_consistency()
@@ -260,6 +284,11 @@ class Scene:
     def set(self, name: str, value) -> "Scene":
         return self.replace(**{name: value})
 
+    def resolved(self) -> dict:
+        """Flat dict of every key's value as the run uses it (defaults and presets filled in;
+        None where a key is unset and has no default)."""
+        return {k: self[k] for k in self._values}
+
     def to_dict(self, resolved: bool = True) -> dict:
         """Nested dict; ``resolved`` fills in defaults and presets (what the run used)."""
         flat = {k: self[k] for k in self._values} if resolved else \
@@ -272,11 +301,30 @@ class Scene:
     def __repr__(self):
         return f"Scene({json.dumps(self.to_dict(resolved=False))})"
 
+    def __getstate__(self):
+        """Pickled without the cached geometry (its core objects are rebuilt on demand)."""
+        return {k: v for k, v in self.__dict__.items() if k != "geometry"}
+
     @staticmethod
     def from_toml(path) -> "Scene":
         return Scene(read_toml(path, "scene file"))
 
     # -- model objects -----------------------------------------------------------------------
+    @functools.cached_property
+    def geometry(self) -> SceneGeometry:
+        """The eye shape, lens shape and thickness, built and checked together once per scene
+        (the consistency check builds them; every solve of the scene uses these)."""
+        eye = self.eye_shape()
+        if self["lens.R_lens"] >= eye.R_eye:  # before the lens shape, whose own checks would mislead
+            raise ParameterError(
+                f"lens.R_lens = {self['lens.R_lens']}: must be < eye.R_eye = {eye.R_eye} cm "
+                "(the lens must lie on the modelled ocular surface)")
+        lens = self.lens_shape()
+        geometry.check_fit(eye, lens)
+        tau = self.thickness()
+        tau.check_covers(lens.R_lens)
+        return SceneGeometry(eye, lens, tau)
+
     def eye_shape(self) -> geometry.EyeShape:
         over = {k: self[f"eye.{k}"] for k in ("K_c", "e2", "R_s") if self[f"eye.{k}"] is not None}
         for k in ("R_eye", "r_cornea", "r_sclera", "sag"):
@@ -308,14 +356,7 @@ class Scene:
             for k in ("lens.thickness.r", "lens.thickness.tau_um"):
                 if self[k] is None:
                     raise ParameterError(f"{k} is required when lens.thickness.profile = \"tabulated\"")
-        eye = self.eye_shape()
-        if self["lens.R_lens"] >= eye.R_eye:  # before the lens shape, whose own checks would mislead
-            raise ParameterError(
-                f"lens.R_lens = {self['lens.R_lens']}: must be < eye.R_eye = {eye.R_eye} cm "
-                "(the lens must lie on the modelled ocular surface)")
-        lens = self.lens_shape()
-        geometry.check_fit(eye, lens)
-        self.thickness().check_covers(lens.R_lens)
+        eye, lens = self.geometry.eye, self.geometry.lens
         if self.heterogeneous and not math.isclose(eye.R_s, eye.R_eye):
             raise ParameterError(
                 f"eye.E = \"heterogeneous\" is defined only for eyes with eye.R_s = eye.R_eye "
