@@ -7,7 +7,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from eyelens.errors import ParameterError
-from eyelens.scene import KEYS, KEYS_BY_NAME, PRESETS, Scene, reference_markdown
+from eyelens.scene import KEYS, KEYS_BY_NAME, PRESETS, Scene
+from eyelens.scene_reference import reference_markdown
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -13,7 +13,15 @@ from .scene import Scene  # noqa: E402
 
 
 def solve(scene=None, *, progress=None):
-    """Solve a scene; see :func:`eyelens.pipeline.solve`.
+    """Solve a scene and return its :class:`~eyelens.result.Result`; see :func:`eyelens.pipeline.solve`.
+
+    ``scene``: a :class:`Scene`, a dict of scene keys (docs/scene.md), a TOML path, or None for
+    the paper's baseline. Lengths in cm, thickness in um, moduli and pressures in MPa.
+
+    >>> import eyelens
+    >>> r = eyelens.solve({"eye": {"model": "rigid"}, "lens": {"E": 0.2}})   # no FE: the lens alone
+    >>> f"{r['p0']:.4e} MPa", r["n_vertices"]
+    ('6.0726e-05 MPa', 0)
 
     Safe to call from several threads at once: each result is the one a serial call gives, bit
     for bit, and the threads overlap in the C++ core (which releases the GIL).

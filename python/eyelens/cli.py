@@ -148,7 +148,7 @@ def cmd_paper(a):
 
 
 def cmd_scene(a):
-    from .scene import reference_markdown
+    from .scene_reference import reference_markdown
 
     if a.check:
         for path in a.check:

@@ -1,7 +1,7 @@
 """The elastic eye: axisymmetric linear elasticity on a P2 mesh of the meridian section.
 
 Thin layer over the C++ solver ``eyelens._core.EyeSolver`` (r-weighted weak form with the hoop
-terms, NOTES.md 6): input checks, the surface profile and the strip stresses of NOTES.md S7-S8.
+terms, docs/derivations.md D8): input checks, the surface profile and the strip stresses of docs/derivations.md D14.
 
 Units: lengths and displacements in cm, E, pressures and stresses in MPa.
 """
@@ -18,9 +18,9 @@ from .scene import check_key
 
 Modulus = Union[float, Callable[[np.ndarray, np.ndarray], np.ndarray]]
 
-#: Depth range of the outer strip (NOTES.md S7), cm.
+#: Depth range of the outer strip (docs/derivations.md D14), cm.
 STRIP_DEPTH = 0.05
-#: Depth of the strip average of S_eff used for rel_S_eff (NOTES.md S7), cm.
+#: Depth of the strip average of S_eff used for rel_S_eff (docs/derivations.md D14), cm.
 STRIP_AVERAGE_DEPTH = 0.02
 #: Point-location tolerance of the strip, relative to the element size. Strip points lie on or
 #: inside the true surface; the P2 edges deviate from it by up to ~1e-3 of the element size on
@@ -227,7 +227,7 @@ class Eye:
     def stresses(self, u):
         """Nodal stresses (S_rr, S_zz, S_tt, S_rz) [MPa], shape (N, 4), and von Mises S_eff (N,).
 
-        r-weighted L2 projection onto continuous P1 (NOTES.md 6, remark 6).
+        r-weighted L2 projection onto continuous P1 (docs/derivations.md D13).
         """
         S = _core.recover_stresses(self._solver, _as_uv(u, self.n_nodes))
         return S, _core.von_mises(S)
@@ -248,7 +248,7 @@ class Eye:
         return _core.evaluate_at_points(self._solver, nodal, pts, tol)
 
     def strip(self, u, eye_shape, depths, r, average_depth: float = STRIP_AVERAGE_DEPTH, S=None) -> dict:
-        """Stresses in the outer strip X(r, d) = (r, h(r)) - d n(r) (NOTES.md S7-S8).
+        """Stresses in the outer strip X(r, d) = (r, h(r)) - d n(r) (docs/derivations.md D14).
 
         Parameters
         ----------

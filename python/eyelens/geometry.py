@@ -4,7 +4,7 @@ Lengths are in cm, thicknesses in micrometres at this boundary (converted to cm 
 Every derived coefficient is computed here at full precision from the paper's primary
 parameters (Appendix, Tables A1-A2); the C++ core evaluates the resulting piecewise functions.
 
-Two limbus modes (NOTES.md 1.3):
+Two limbus modes (docs/derivations.md D1.4):
 
 * ``"c2"``: the limbus polynomial matches value, slope and curvature of cornea and sclera, as
   the paper's text says.
@@ -35,7 +35,7 @@ class EyeShape:
     R_s : radius of the scleral sphere [cm].
     R_eye : outer radius of the ocular domain [cm]; R_eye <= R_s.
     r_cornea, r_sclera : limbus bounds [cm] (paper: 0.5 and 0.7).
-    sag : sagittal height of the chord of half-width ``sag_chord`` [cm]; sets z_s (NOTES.md K2).
+    sag : sagittal height of the chord of half-width ``sag_chord`` [cm]; sets z_s (docs/derivations.md D1.2).
     sag_chord : half-width of that chord [cm] (paper: 15 mm chord, so 0.75).
     limbus : ``"c2"`` or ``"paper"``.
     """
@@ -74,7 +74,7 @@ class EyeShape:
         object.__setattr__(self, "_core_obj", obj)
         self._check_monotone()
 
-    # -- derived parameters (full precision, NOTES.md K3) --------------------------------
+    # -- derived parameters (full precision, docs/derivations.md D1.1) --------------------------------
     @property
     def b_c(self) -> float:
         return (1.0 - self.e2) * self.K_c
@@ -85,7 +85,7 @@ class EyeShape:
 
     @property
     def z_s(self) -> float:
-        """Scleral centre height from the sag: h(sag_chord) = -sag (NOTES.md K2)."""
+        """Scleral centre height from the sag: h(sag_chord) = -sag (docs/derivations.md D1.2)."""
         return -self.sag - math.sqrt(self.R_s**2 - self.sag_chord**2)
 
     def _cornea_jet(self, r: float, paper: bool) -> tuple[float, float, float]:
@@ -93,7 +93,7 @@ class EyeShape:
         q = self.b_c**2 - k * r * r
         h = -self.b_c + math.sqrt(q)
         h1 = -k * r / math.sqrt(q)
-        # Paper mode drops one factor k in the second term (NOTES.md 1.3).
+        # Paper mode drops one factor k in the second term (docs/derivations.md D1.4).
         h2 = -k / math.sqrt(q) - (1.0 if paper else k) * k * r * r / q**1.5
         return h, h1, h2
 
@@ -101,7 +101,7 @@ class EyeShape:
         s = math.sqrt(self.R_s**2 - r * r)
         h = self.z_s + s
         h1 = -r / s
-        # Paper mode flips the sign of the second term (NOTES.md 1.3).
+        # Paper mode flips the sign of the second term (docs/derivations.md D1.4).
         h2 = -1.0 / s + (1.0 if paper else -1.0) * r * r / s**3
         return h, h1, h2
 
@@ -241,7 +241,7 @@ class Thickness:
     def paper_varying(c_inc: float = 0.05, tau_cent: float = 35.0, tau_inc: float = 7.5,
                       r_inc: float = 0.553, tau_max: float = 269.0, r_max: float = 0.623,
                       c_max: float = 0.025) -> "Thickness":
-        """Eq (thickness) of the Appendix; c_inc = 0.05 cm reads the printed "0.0.05" (NOTES.md K4)."""
+        """Eq (thickness) of the Appendix; c_inc = 0.05 cm reads the printed "0.0.05" (docs/derivations.md D3)."""
         check_range("lens.thickness.c_inc", c_inc, 1e-3, 2.0)
         check_range("lens.thickness.c_max", c_max, 1e-3, 2.0)
         check_range("lens.thickness.tau_cent", tau_cent, 1.0, 2000.0)

@@ -6,7 +6,7 @@ solver.atol, solver.lens_grid_step come from :data:`eyelens.scene.KEYS`), builds
 options (:func:`options`) and the reference grid (:func:`default_grid`) and returns a
 :class:`LensResult`; :func:`run` is the unchecked call the pipeline makes. The solver shoots on ``Sigma = R_lens'(0)`` with
 CVODE from a series start at ``r0`` and evaluates the suction pressure exactly from the ODE state
-(NOTES.md 4-5).
+(docs/derivations.md D4–D7).
 
 Units: lengths and displacements in cm, thickness in micrometres (via :class:`Thickness`),
 ``E_lens`` and pressures in MPa.
@@ -38,14 +38,14 @@ class LensResult:
     ----------
     s : reference radial coordinate of the lens [cm], from 0 to R_lens.
     R : deformed radial coordinate R_lens(s) [cm].
-    T : scaled radial tension of Eqs (odeT, odeRl) [cm] (NOTES.md 4.1).
+    T : scaled radial tension of Eqs (odeT, odeRl) [cm] (docs/derivations.md D4.1).
     eta_r, eta_z : lens displacement R - s and H(R) - g(s) [cm].
-    eta_n : normal displacement eta . n with n = (-g', 1)/sqrt(1 + g'^2) (NOTES.md S5) [cm].
+    eta_n : normal displacement eta . n with n = (-g', 1)/sqrt(1 + g'^2) (docs/derivations.md D14) [cm].
     eta_abs : |eta| [cm].
     p : suction pressure of Eq (p), exact from the ODE state [MPa]; p[0] is the closed-form limit.
     p_fd : the paper's second-order finite-difference p on the same grid, for comparison [MPa].
     Sigma : R_lens'(0), the shooting parameter.
-    p0, p_edge : closed-form p at the apex and at the lens edge (NOTES.md 5.2, 5.3) [MPa].
+    p0, p_edge : closed-form p at the apex and at the lens edge (docs/derivations.md D7.2, D7.3) [MPa].
     R_edge : deformed edge radius R_lens(R_lens) [cm].
     residual : T(R_lens) at the returned Sigma [cm].
     shoot_iterations : number of integrations in the shooting (bracket and Brent).

@@ -12,7 +12,7 @@ sclera meets the bottom in a 16 degree wedge). The moves are of the size of the 
 (at most ~1e-6 of the element size), and every curved element's Jacobian is checked
 afterwards.
 
-Element size (NOTES.md S13): ``size`` on Gamma_out for r <= lens_zone, growing linearly along
+Element size (docs/derivations.md D15): ``size`` on Gamma_out for r <= lens_zone, growing linearly along
 the surface to ``surface_size`` at R_eye, and growing inward by the factor ``growth`` per
 element layer (a size that grows by (growth - 1) per unit distance), capped at
 ``interior_size``. By default the last two scale with ``size``, so one number sets the

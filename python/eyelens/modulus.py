@@ -1,4 +1,4 @@
-"""The paper's spatially dependent Young's modulus E_eye(r, z) (Appendix, NOTES.md section 8).
+"""The paper's spatially dependent Young's modulus E_eye(r, z) (Appendix, docs/derivations.md D12).
 
 Points are described by polar coordinates about the scleral centre X_cent = (0, z_s):
 rho = |X - X_cent| and phi = atan2(z - z_s, r) (pi/2 on the axis). Three regions:
@@ -6,7 +6,7 @@ rho = |X - X_cent| and phi = atan2(z - z_s, r) (pi/2 on the axis). Three regions
 * centre (vitreous), rho < d_cent = R_eye - d_mid - d_choroid: E = E_cent;
 * outer layer, rho >= rho_mid(phi), where Gamma_mid is Gamma_out offset inward by d_mid along
   its normal: E = E_out(phi), E_cornea above phi_0.5, E_sclera below phi_0.7, linear in phi
-  between them (the printed inequality is reversed, NOTES.md K8);
+  between them (the printed inequality is reversed, docs/derivations.md D12);
 * middle, d_cent <= rho < rho_mid(phi): linear in rho from E_cent to E_out(phi).
 
 Only defined for eyes whose sclera is centred where the domain ends (R_s == R_eye): otherwise
@@ -51,7 +51,7 @@ class HeterogeneousModulus:
             raise ParameterError(
                 f"E_eye = heterogeneous: defined only for eyes with eye.R_s = eye.R_eye (the "
                 f"sclera centred at the bottom of the domain); got eye.R_s = {eye.R_s}, "
-                f"eye.R_eye = {eye.R_eye} (NOTES.md section 8)")
+                f"eye.R_eye = {eye.R_eye} (docs/derivations.md D12)")
         self.eye = eye
         self.E_cornea = check_range("eye.heterogeneous.E_cornea", E_cornea, 0.0, 1e4, lo_open=True)
         ratio = check_range("eye.heterogeneous.sclera_ratio", E_sclera_ratio, 0.0, 1e4, lo_open=True)

@@ -2,7 +2,7 @@
 
 ``eyelens paper`` runs the scenarios below, writes their figures, and writes
 ``comparison.md`` / ``comparison.csv``: one row per quantitative statement of the paper (the
-checklist of NOTES.md section 10) with the paper's value, ours, the relative difference and a
+checklist of docs/derivations.md D16 (reference numbers for the paper's quantitative statements)) with the paper's value, ours, the relative difference and a
 verdict. Rows that differ link to ``docs/paper-comparison.md``.
 
 The paper's results were most likely computed on the printed limbus table, so the scenarios run
@@ -10,10 +10,9 @@ with ``eye.limbus = "paper"`` (scenes/paper/*.toml); the baseline also runs in C
 """
 from __future__ import annotations
 
-import csv
 import math
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
@@ -21,6 +20,7 @@ import numpy as np
 from . import folders
 from .pool import spawn_pool
 from .post import strip_average
+from .paper_rows import Row, _bool_row, _bound_row, _num_row, write_comparison
 from .scene import Scene, scenes_dir
 
 SCENARIOS = ("geometry", "baseline", "material", "thickness", "shapes", "heterogeneous", "mesh")
@@ -28,52 +28,6 @@ E_LENS_SWEEP = (0.1, 0.2, 0.4, 0.8, 1.6, 2.0, 5.0, 10.0)  # Table "E_exploration
 EYES = ("flat_cornea", "average", "steep_cornea", "flat_sclera")
 LENSES = ("flat", "average", "steep")
 UM = 1e4
-DOC = "docs/paper-comparison.md"
-
-
-@dataclass
-class Row:
-    """One quantitative statement of the paper, and ours."""
-
-    id: str
-    scenario: str
-    statement: str
-    paper: str
-    ours: str
-    rel_diff: str
-    verdict: str
-    note: str = ""
-
-
-REL_TOL = 0.02  # the two limbus modes alone move the headline numbers by up to 1.5 % (NOTES.md 10)
-
-
-def _num_row(id, scenario, statement, paper, ours, *, digits=None, sig=None, rel_tol=REL_TOL, unit="", note=""):
-    """A numeric row. It agrees when |ours - paper| is within half a unit of the paper's last
-    printed digit (``digits`` decimals, or ``sig`` significant digits) or within ``rel_tol``
-    (2 % unless the paper says "about")."""
-    diff = (ours - paper) / abs(paper) if paper else float("nan")
-    tol = 0.0
-    if digits is not None:
-        tol = 0.5 * 10.0 ** (-digits)
-    if sig is not None:
-        tol = 0.5 * 10.0 ** (math.floor(math.log10(abs(paper))) - sig + 1)
-    if rel_tol is not None:
-        tol = max(tol, rel_tol * abs(paper))
-    ok = abs(ours - paper) <= tol
-    fmt = f"{{:.{max(digits or 0, 3)}g}}" if digits is None else f"{{:.{digits + 2}f}}"
-    return Row(id, scenario, statement, f"{paper:g} {unit}".strip(), f"{fmt.format(ours)} {unit}".strip(),
-               f"{diff:+.1%}", "agrees" if ok else "differs", "" if ok else note)
-
-
-def _bool_row(id, scenario, statement, holds, ours_text, note=""):
-    return Row(id, scenario, statement, "yes", ours_text, "", "agrees" if holds else "differs",
-               "" if holds else note)
-
-
-def _bound_row(id, scenario, statement, bound, ours, unit="", note=""):
-    return Row(id, scenario, statement, f"< {bound:g} {unit}".strip(), f"{ours:.3g} {unit}".strip(), "",
-               "agrees" if ours < bound else "differs", "" if ours < bound else note)
 
 
 # -- scenes --------------------------------------------------------------------------------
@@ -361,21 +315,6 @@ def _run_one(name: str, out: str):
     t0 = time.perf_counter()
     rows, figs = RUNNERS[name](Path(out))
     return name, [asdict(r) for r in rows], [str(f) for f in figs], time.perf_counter() - t0
-
-
-def write_comparison(rows: list[Row], out: Path):
-    cols = list(Row.__dataclass_fields__)
-    with open(out / "comparison.csv", "w", newline="") as f:
-        w = csv.writer(f)
-        w.writerow(cols)
-        for r in rows:
-            w.writerow([getattr(r, c) for c in cols])
-    lines = ["# The paper's statements against eyelens", "",
-             "| id | scenario | statement | paper | eyelens | rel. diff | verdict |", "|---|---|---|---|---|---|---|"]
-    for r in rows:
-        verdict = f"[{r.verdict}](../{DOC}#{r.note})" if r.note else r.verdict
-        lines.append(f"| {r.id} | {r.scenario} | {r.statement} | {r.paper} | {r.ours} | {r.rel_diff} | {verdict} |")
-    (out / "comparison.md").write_text("\n".join(lines) + "\n")
 
 
 def run(out="out/paper", only=None, workers: int = 2, log=print, overwrite: bool = False) -> list[Row]:

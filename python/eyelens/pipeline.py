@@ -5,8 +5,11 @@ geometry), then calls each stage's module in that order, never going back to an 
 (tests/test_module_order.py traces it).
 
 >>> import eyelens
->>> result = eyelens.solve()          # the paper's baseline
->>> result["un_max_inward_center"]    # cm
+>>> result = eyelens.solve({"accuracy": "fast"})   # the paper's baseline on the fast preset
+>>> result.converged, result["iterations"]
+(True, 3)
+>>> round(result["un_max_inward_center"] * 1e4, 3)   # cm -> um
+0.54
 """
 from __future__ import annotations
 

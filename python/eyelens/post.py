@@ -11,7 +11,7 @@ import numpy as np
 
 def interior_normal_displacement(points, u, eye_shape, n_surface: int = 4000):
     """u . n in the whole domain, n taken where the ray from the bottom-left corner
-    (0, h(R_eye)) through the point meets Gamma_out (paper Fig. "standard" F; NOTES.md S6).
+    (0, h(R_eye)) through the point meets Gamma_out (paper Fig. "standard" F; docs/derivations.md D14).
 
     The surface is star-shaped about that corner: the ray angle decreases monotonically from
     pi/2 at the apex to 0 at (R_eye, h(R_eye)), so the foot point is an interpolation in angle.
@@ -132,7 +132,7 @@ def surface_slopes(eye_shape, R, delta) -> dict:
 
 
 def strip_average(result, depth=0.02):
-    """(r, S_eff averaged over the outermost ``depth`` cm of the strip) (paper Fig 7C; NOTES S7)."""
+    """(r, S_eff averaged over the outermost ``depth`` cm of the strip) (paper Fig 7C; docs/derivations.md D14)."""
     st = result.strip
     if math.isclose(depth, 0.02):
         return np.asarray(st["r"]), np.asarray(st["S_eff_avg"])  # composite Gauss in the eye module

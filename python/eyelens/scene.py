@@ -147,7 +147,7 @@ KEYS = [
     Key("solver.max_iterations", 100, "-", "maximum coupling iterations", _int(1, 10000)),
     Key("solver.relaxation", "anderson", "-", "anderson (Anderson acceleration; converges for the stiffest lenses, docs/robustness.md), aitken (dynamic relaxation), fixed (omega) or none (the paper's plain fixed point, without step safeguards)", _choice("none", "fixed", "aitken", "anderson")),
     Key("solver.omega", 1.0, "-", "relaxation factor (fixed), Aitken's first factor, or Anderson's mixing factor (capped at 1)", _num(1e-3, 2.0, lo_open=True)),
-    Key("solver.knot_spacing", 0.04, "cm", "knot spacing of the smoothing spline of the deformed surface (NOTES S1)", _num(2e-3, 0.5)),
+    Key("solver.knot_spacing", 0.04, "cm", "knot spacing of the smoothing spline of the deformed surface (docs/derivations.md D10)", _num(2e-3, 0.5)),
     Key("solver.rtol", None, "-", "relative tolerance of the lens ODE (default from accuracy)", _opt_num(1e-14, 1e-2, lo_open=True)),
     Key("solver.atol", None, "cm", "absolute tolerance of the lens ODE (default from accuracy)", _opt_num(0.0, 1e-2, lo_open=True)),
     Key("solver.lens_grid_step", None, "cm", "spacing of the lens reference grid for outputs and the pressure (paper 0.001; default from accuracy)", _opt_num(1e-5, 0.05, lo_open=True)),
@@ -377,28 +377,3 @@ def scenes_dir() -> Path:
         if (d / "baseline.toml").is_file():
             return d
     raise FileNotFoundError("eyelens scene files not found (expected scenes/ beside the package)")
-
-
-def _fmt(v) -> str:
-    return str(v).lower() if isinstance(v, bool) else f"{v:g}"
-
-
-def reference_markdown() -> str:
-    """The scene-key reference (docs/scene.md is this text; a test keeps them equal)."""
-    lines = ["# Scene keys", "",
-             "Generated from `eyelens.scene.KEYS` (`python -c \"import eyelens.scene as s; print(s.reference_markdown())\"`).",
-             "A scene file is TOML; dotted keys are TOML tables (`[lens]` then `E = 0.4`).",
-             "A key is given once: a quoted `\"lens.E\" = 0.4` is the same key as `[lens] E = 0.3`, and a file "
-             "(or dict) with both is refused. `--set` on the command line overrides the file; of two `--set` "
-             "with the same key the last wins.",
-             "Python callers may pass NumPy scalars, 0-d arrays and (for lists) arrays; they are checked as "
-             "the Python values they hold. Input files: docs/robustness.md (input limits).",
-             "Keys marked *preset* take their value from `accuracy` when not set.", "",
-             "| key | default | unit | meaning |", "|---|---|---|---|"]
-    for k in KEYS:
-        d = k.default
-        if d is None and k.name in PRESETS["balanced"]:
-            d = "preset: " + " / ".join(_fmt(PRESETS[a][k.name]) for a in ACCURACY)
-        lines.append(f"| `{k.name}` | {d if d is not None else '—'} | {k.unit} | {k.doc} |")
-    lines += ["", "Presets (fast / balanced / accurate) fill `" + "`, `".join(PRESETS["balanced"]) + "`."]
-    return "\n".join(lines) + "\n"
