@@ -147,8 +147,10 @@ def test_the_probe_sees_a_call_that_holds_the_gil():
     # nothing through numpy, which would release it: ~0.05 s on 2e6 points here.
     r = np.linspace(0.0, 1.1, 2_000_000)
     core = Scene().eye_shape().core
-    # The best of three: a garbage collection in the window could run Python finalizers.
-    assert min(ticks_during(lambda: core.eval(r)) for _ in range(3)) <= 3
+    # The best of five: a garbage collection in the window could run Python finalizers, and on a
+    # loaded machine (seen at load 3) the thread switch before or after the call can land inside
+    # the window; a call that released the GIL ticks hundreds of times, every try.
+    assert min(ticks_during(lambda: core.eval(r)) for _ in range(5)) <= 3
 
 
 def test_assembly_and_factorization_release_the_gil(balanced):
