@@ -82,7 +82,7 @@ def no_gmsh(monkeypatch):
 def test_memory_estimate_refuses_before_gmsh(monkeypatch, no_gmsh):
     # 1.98e6 vertices: under the vertex limit, and was still meshing at 3 GB after 400 s.
     monkeypatch.delenv("EYELENS_MAX_MEMORY_GB", raising=False)
-    monkeypatch.setattr(meshing, "available_memory", lambda: 24e9)  # this machine's MemAvailable
+    monkeypatch.setattr(meshing.sizes, "available_memory", lambda: 24e9)  # this machine's MemAvailable
     msg = refused(lambda: pipeline.solve(Scene({}, **THE_HANG)), *THE_HANG, "1.98e+06 vertices", "GB",
                   "EYELENS_MAX_MEMORY_GB")
     assert "75 % of the 24 GB available" in msg
@@ -104,7 +104,7 @@ def mesh_eye_average(size):
 
 def test_memory_limit_can_be_raised(monkeypatch):
     monkeypatch.setenv("EYELENS_MAX_MEMORY_GB", "1000")
-    monkeypatch.setattr(meshing, "available_memory", lambda: 1e6)  # ignored once the variable is set
+    monkeypatch.setattr(meshing.sizes, "available_memory", lambda: 1e6)  # ignored once the variable is set
     assert mesh_eye_average(0.02).n_vertices > 0
 
 

@@ -79,7 +79,7 @@ def test_triangles_positively_oriented_and_curved_jacobian_positive(case):
 
 
 def test_orientation_fix_flips_clockwise_p2_triangles():
-    from eyelens.meshing import _orient
+    from eyelens.meshing.assemble import _orient
 
     # A curved clockwise triangle: v0 v2 v1 order of a CCW one, with its mids to match.
     pts = np.array([[0, 0], [1, 0], [0, 1], [0.5, -0.05], [0.5, 0.5], [0, 0.5]], dtype=float)
@@ -275,9 +275,9 @@ def test_interior_size_below_default_surface_size_caps_it():
 def test_vertex_limit_message_is_actionable(monkeypatch):
     # Every size the scene keys allow (mesh.size >= 2e-4) stays below the 2e6 limit on the
     # average eye (the memory check refuses the finest first), so lower the limit to reach it.
-    import eyelens.meshing
+    import eyelens.meshing.sizes
 
-    monkeypatch.setattr(eyelens.meshing, "MAX_VERTICES", 1000)
+    monkeypatch.setattr(eyelens.meshing.sizes, "MAX_VERTICES", 1000)
     with pytest.raises(ParameterError, match=r"more than the limit 1e\+03"):
         mesh_eye(eye("average"), 0.004)
     with pytest.raises(ParameterError, match=r"mesh.size = 2e-05: allowed range is \[0.0002, 0.2\]"):
