@@ -27,7 +27,7 @@ class Row:
     note: str = ""
 
 
-REL_TOL = 0.02  # the two limbus modes alone move the headline numbers by up to 1.5 % (NOTES.md 10)
+REL_TOL = 0.02  # the two limbus modes alone move the headline numbers by up to 1.5 % (docs/derivations.md D16.3)
 
 
 def _num_row(id, scenario, statement, paper, ours, *, digits=None, sig=None, rel_tol=REL_TOL, unit="", note=""):
