@@ -359,24 +359,19 @@ _damage_case("an empty case folder", lambda d: [f.unlink() for f in d.iterdir()]
 _damage_case("a case folder replaced by a file", lambda d: (shutil.rmtree(d), d.write_text("x")))
 
 
-@case("sweep state", "a reordered sweep definition on an old folder")
-def _(tmp):
-    _sweep(tmp)
-    before = snapshot(tmp / "sw")
-    p = _sweep(tmp, values=(0.3, 0.1, 0.2))
-    if p is not None and p.returncode == 0:
-        return "correct" if _table_consistent(tmp / "sw") else "silent wrong"
-    return "data lost" if snapshot(tmp / "sw") != before else classify_cli(p, expect_ok=False)
+def _changed_definition(name, **sweep_args):
+    def run(tmp):
+        _sweep(tmp)
+        before = snapshot(tmp / "sw")
+        p = _sweep(tmp, **sweep_args)
+        if p is not None and p.returncode == 0:
+            return "correct" if _table_consistent(tmp / "sw") else "silent wrong"
+        return "data lost" if snapshot(tmp / "sw") != before else classify_cli(p, expect_ok=False)
+    case("sweep state", name)(run)
 
 
-@case("sweep state", "another swept key on an old folder")
-def _(tmp):
-    _sweep(tmp)
-    before = snapshot(tmp / "sw")
-    p = _sweep(tmp, values=(80.0, 100.0), key="lens.thickness.tau")
-    if p is not None and p.returncode == 0:
-        return "correct" if _table_consistent(tmp / "sw") else "silent wrong"
-    return "data lost" if snapshot(tmp / "sw") != before else classify_cli(p, expect_ok=False)
+_changed_definition("a reordered sweep definition on an old folder", values=(0.3, 0.1, 0.2))
+_changed_definition("another swept key on an old folder", values=(80.0, 100.0), key="lens.thickness.tau")
 
 
 @case("sweep state", "cases from another eyelens version are not silently reused")
