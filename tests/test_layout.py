@@ -17,10 +17,12 @@ ALLOWED_CYCLES: list[set[str]] = []
 
 
 def modules(root: Path = PACKAGE) -> dict[str, tuple[Path, bool]]:
-    """Dotted module name -> (file, is a package). Compiled extensions are modules without source."""
+    """Dotted module name -> (file, is a package). Compiled extensions are modules without source;
+    their type stub (.pyi) names them where the extension is built elsewhere (a clean checkout
+    whose extension is installed in the virtual environment, not beside the sources)."""
     out = {}
     for p in sorted(root.rglob("*")):
-        if p.suffix not in (".py", ".so") or "__pycache__" in p.parts:
+        if p.suffix not in (".py", ".so", ".pyi") or "__pycache__" in p.parts:
             continue
         parts = list(p.relative_to(root.parent).parent.parts) + [p.name.split(".")[0]]
         is_pkg = parts[-1] == "__init__"
