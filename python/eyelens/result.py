@@ -3,29 +3,42 @@
 A result folder holds ``summary.json`` (headline numbers and the scene that ran),
 ``lens_profile.csv``, ``surface_profile.csv``, ``result.npz`` (everything) and, when the
 fields were kept, ``fields.vtu`` for ParaView, the figures when asked, and ``manifest.json``
-(the checksum of every file; :mod:`eyelens.folders`). Lengths in cm, stresses and pressures in MPa.
+(the checksum of every file; :mod:`eyelens.folders`). Lengths in cm, stresses and pressures in
+MPa, named in every CSV header (``u_n_cm``, ``p_MPa``: :func:`eyelens.units.column`).
 A folder is committed whole (a kill leaves the old one or the new one), replaces only an
 earlier eyelens folder and only when asked, and is verified when loaded.
 """
 from __future__ import annotations
 
+import html
 import json
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from . import folders
+from . import folders, frames, units
 from .errors import ParameterError
 from .files import json_default
+from .scene import BASELINE, Scene
 
 GROUPS = ("lens", "surface", "fields", "strip", "history")
 RESULT_KINDS = ("result", "case")  # folders that may hold a result: eyelens run's, a sweep case
+# The numbers of the short repr, with short labels (the HTML table has every headline number).
+REPR_NUMBERS = (("un_max_inward_center", "inward"), ("un_max_outward_limbus", "outward"),
+                ("p0", "p(0)"), ("S_eff_max", "max S_eff"))
+REPR_SCENE_CHARS = 160  # the changed scene keys beyond this are counted, not listed
 
 
-@dataclass
-class Result:
-    """Everything one run produced.
+@dataclass(eq=False)
+class Result(Mapping):
+    """Everything one run produced; a read-only mapping of its summary.
+
+    ``result["p0"]``, ``"p0" in result``, ``result.keys()``, ``len(result)``, ``dict(result)``
+    read the summary (the headline numbers: docs/outputs.md). Two results are equal only if
+    they are the same object: one that is loaded back or recomputed differs at least in its
+    wall times and provenance, and its arrays are compared with numpy, not ``==``.
 
     Attributes
     ----------
@@ -36,6 +49,13 @@ class Result:
     fields : mesh ``points``, ``triangles`` and nodal ``u``, ``S`` (S_rr, S_zz, S_tt, S_rz), ``S_eff``, ``u_n``.
     strip : stresses in the surface strip on a grid ``r`` x ``d``: S_tn, S_tt, S_eff.
     history : coupling history ``du``, ``dp``, ``omega``.
+
+    >>> import eyelens
+    >>> r = eyelens.solve({"eye": {"model": "rigid"}, "lens": {"E": 0.2}})
+    >>> r                                          # what a notebook shows
+    <Result converged, 0 iterations: p(0) 60.7 Pa (0.46 mmHg); scene: baseline + eye.model='rigid', lens.E=0.2>
+    >>> "p0" in r, "no such key" in r, r.get("p0") == r["p0"]
+    (True, False, True)
     """
 
     scene: dict
@@ -50,13 +70,50 @@ class Result:
     def converged(self) -> bool:
         return bool(self.summary.get("converged", False))
 
+    # -- the summary as a read-only mapping ---------------------------------------------------
     def __getitem__(self, key):
         return self.summary[key]
+
+    def __iter__(self):
+        return iter(self.summary)
+
+    def __len__(self):
+        return len(self.summary)
+
+    __eq__ = object.__eq__  # Mapping's would compare summaries: see the class doc
+    __hash__ = object.__hash__
 
     @property
     def provenance(self) -> dict:
         """What produced this result: versions, git commit, platform, UTC time."""
         return self.summary.get("provenance", {})
+
+    # -- what a notebook shows -----------------------------------------------------------------
+    def __repr__(self) -> str:
+        nums = ", ".join(f"{label} {units.text(k, self.summary[k])}" for k, label in REPR_NUMBERS
+                         if isinstance(self.summary.get(k), (int, float)))
+        return f"<Result {self._outcome()}{': ' + nums if nums else ''}; scene: {_scene_text(self.scene)}>"
+
+    def _repr_html_(self) -> str:
+        rows = "".join(f"<tr><td>{html.escape(q.label)}</td><td>{html.escape(units.text(k, self.summary[k]))}</td></tr>"
+                       for k, q in units.QUANTITIES.items() if k in self.summary and k != "iterations")
+        head = html.escape(f"eyelens Result: {self._outcome()}; scene: {_scene_text(self.scene)}")
+        return f"<table><caption>{head}</caption><tr><th>quantity</th><th>value</th></tr>{rows}</table>"
+
+    def _outcome(self) -> str:
+        n = self.summary.get("iterations")
+        return ("converged" if self.converged else "NOT converged") + (f", {n} iterations" if n is not None else "")
+
+    # -- tables (pandas: the extra eyelens[frames]) ----------------------------------------------
+    def lens_frame(self):
+        """The lens profiles as a pandas DataFrame, columns as in ``lens_profile.csv`` (``s_cm``,
+        ``R_cm``, ..., ``p_MPa``: :func:`eyelens.units.column`)."""
+        return frames.profile_frame(self.lens, "s")
+
+    def surface_frame(self):
+        """The ocular-surface profiles as a pandas DataFrame, columns as in ``surface_profile.csv``
+        (``r_cm``, ``u_n_cm``, ...); empty for a rigid eye."""
+        return frames.profile_frame(self.surface, "r")
 
     # -- persistence ---------------------------------------------------------------------------
     def save(self, folder, *, overwrite: bool = False, replace_converged: bool = False,
@@ -147,10 +204,34 @@ class KeptConverged(ParameterError):
     """Saving a result that did not converge would have replaced a converged one."""
 
 
+def scene_changes(scene: dict) -> dict:
+    """The keys of a resolved scene (nested dict) whose values differ from the default scene
+    (the presets' keys: from the preset the scene chose); {} if it is not a valid scene.
+
+    >>> scene_changes({"accuracy": "fast", "mesh": {"size": 0.02}, "lens": {"E": 0.1}})
+    {'accuracy': 'fast', 'mesh.size': 0.02}
+    """
+    try:
+        values = Scene(scene).resolved()
+        ref = {**Scene({"accuracy": values["accuracy"]}).resolved(), "accuracy": BASELINE["accuracy"]}
+    except ParameterError:  # a scene of an older eyelens, or a hand-made one
+        return {}
+    return {k: v for k, v in values.items() if v != ref[k]}
+
+
+def _scene_text(scene: dict) -> str:
+    parts = [f"{k}={v!r}" for k, v in scene_changes(scene).items()]
+    text, shown = "", 0
+    for p in parts:
+        if len(text) + len(p) > REPR_SCENE_CHARS:
+            break
+        text, shown = f"{text}, {p}" if text else p, shown + 1
+    more = f" (+{len(parts) - shown} more)" if shown < len(parts) else ""
+    return f"baseline + {text}{more}" if parts else "baseline"
+
+
 def _write_csv(path: Path, cols: dict, first: str):
-    cols = {k: v for k, v in cols.items() if np.ndim(v) == 1}  # profiles only, not scalars
-    if first not in cols:
-        return
-    names = [first] + [k for k in cols if k != first]
-    arr = np.column_stack([np.asarray(cols[k], dtype=float) for k in names])
-    np.savetxt(path, arr, delimiter=",", header=",".join(names), comments="", fmt="%.10g")
+    table = frames.profile_columns(cols, first)
+    if table:
+        np.savetxt(path, np.column_stack(list(table.values())), delimiter=",", header=",".join(table),
+                   comments="", fmt="%.10g")

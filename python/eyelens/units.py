@@ -3,6 +3,16 @@
 The model computes in cm and MPa, the units of the paper; data files keep them (named in every
 column header). People read displacements in µm and pressures in Pa, so the console, the
 figures and the reports convert here, and nowhere else.
+
+Column names carry their unit as a suffix, the same in every CSV, the sweep table and the
+DataFrames (docs/outputs.md): ``u_n`` in cm is ``u_n_cm``, ``p0`` in MPa ``p0_MPa``, a scene
+key too (``lens.E_MPa``, ``lens.thickness.tau_um``); a name that already says its unit
+(``wall_s``, ``stages_s.mesh``) and a name without one (``Sigma``, ``status``) stay as they are.
+
+>>> column("u_n"), column("lens.E", "MPa"), column("wall_s"), column("Sigma")
+('u_n_cm', 'lens.E_MPa', 'wall_s', 'Sigma')
+>>> name_of("u_n_cm"), name_of("wall_s"), name_of("u_n")   # old headers read as they are
+('u_n', 'wall_s', 'u_n')
 """
 from __future__ import annotations
 
@@ -19,10 +29,12 @@ class Quantity:
     unit: str        # the model's unit (data files)
     shown: str       # the unit people read (console, figures, reports)
     factor: float    # model unit -> shown unit
+    mmhg: bool = False  # a pressure, shown with mmHg in brackets (stresses are not)
 
 
 _LENGTH = ("cm", "µm", UM_PER_CM)
-_PRESSURE = ("MPa", "Pa", PA_PER_MPA)
+_PRESSURE = ("MPa", "Pa", PA_PER_MPA, True)
+_STRESS = ("MPa", "Pa", PA_PER_MPA)
 _NONE = ("", "", 1.0)
 
 # summary key -> Quantity: the headline numbers of a result (docs/outputs.md lists them).
@@ -35,10 +47,59 @@ QUANTITIES = {k: Quantity(label, *u) for k, label, u in (
     ("un_max_outward_limbus", "max outward u_n, 0.4 < r < 0.65 cm", _LENGTH),
     ("un_max_inward_edge", "max inward u_n, 0.65 ≤ r ≤ 0.8 cm", _LENGTH),
     ("un_abs_max", "max |u_n|", _LENGTH), ("u_max", "max |u| in the eye", _LENGTH),
-    ("S_abs_max", "max |S_ij|", _PRESSURE), ("S_eff_max", "max effective stress", _PRESSURE),
+    ("S_abs_max", "max |S_ij|", _STRESS), ("S_eff_max", "max effective stress", _STRESS),
     ("iterations", "coupling iterations", _NONE), ("n_vertices", "mesh vertices", _NONE),
     ("wall_s", "wall time", ("s", "s", 1.0)), ("time_s", "case time", ("s", "s", 1.0)),
 )}
+
+
+# Model unit -> its ASCII spelling in column names (every CSV reader takes these). Scene keys
+# spell µm "um" and "no unit" "-".
+TOKENS = {"cm": "cm", "µm": "um", "um": "um", "MPa": "MPa", "Pa": "Pa", "s": "s", "1/cm": "per_cm"}
+
+_PROFILE_UNITS = {
+    # lens profiles on the reference grid s (T is a length: docs/derivations.md D4.1); H_1 = H' is a slope
+    **dict.fromkeys(("s", "R", "T", "eta_r", "eta_z", "eta_n", "eta_abs", "R_edge", "residual"), "cm"),
+    "p": "MPa", "p_fd": "MPa", "H_2": "1/cm",
+    # ocular-surface profiles on the Γ_out nodes r, the strip's depths d, the fields
+    **dict.fromkeys(("r", "d", "u_r", "u_z", "u_n", "u_abs", "u", "points"), "cm"),
+    **dict.fromkeys(("S", "S_rr", "S_zz", "S_tt", "S_rz", "S_tn", "S_eff", "S_eff_avg"), "MPa"),
+}
+_SUMMARY_UNITS = {
+    "r_p_min": "cm", "s_p_abs_max": "cm", "R_p_abs_max": "cm", "max_edge_length": "cm",
+    **{f"S_{c}_abs_max": "MPa" for c in ("rr", "zz", "tt", "rz")}, "stages_s": "s",
+}
+# name -> the model unit of every named number or array of the outputs (summary keys, their
+# flattened groups ``stages_s.<stage>``, profiles, fields). Scene keys carry their units in
+# eyelens.scene; names in neither have no unit.
+UNITS = {**_PROFILE_UNITS, **_SUMMARY_UNITS, **{k: q.unit for k, q in QUANTITIES.items() if q.unit}}
+
+
+def unit_of(name: str) -> str:
+    """The model unit of an output name ('' if it has none); ``stages_s.mesh`` is its group's."""
+    return UNITS.get(name) or UNITS.get(name.split(".", 1)[0], "")
+
+
+def column(name: str, unit: str | None = None) -> str:
+    """The column name of ``name`` in unit ``unit`` (default :func:`unit_of`): ``name_<unit>``,
+    or ``name`` when it has no unit or one of its dotted parts already ends in it."""
+    tok = TOKENS.get(unit_of(name) if unit is None else unit, "")
+    if not tok or any(part.endswith("_" + tok) for part in name.split(".")):
+        return name
+    return f"{name}_{tok}"
+
+
+def name_of(header: str, unit=unit_of) -> str:
+    """The name a column ``header`` stands for: the suffix of :func:`column` taken off when
+    ``unit(name)`` gives it back; any other header (an old one without units) is its own name.
+
+    The one pair of names that share a column is ``lens.thickness.tau`` (µm) and the tabulated
+    ``lens.thickness.tau_um``: ``lens.thickness.tau_um`` reads as the first."""
+    for tok in set(TOKENS.values()):
+        base = header.removesuffix("_" + tok)
+        if base != header and column(base, unit(base)) == header:
+            return base
+    return header
 
 
 def um(x_cm):
@@ -51,14 +112,52 @@ def pa(x_mpa):
     return x_mpa * PA_PER_MPA
 
 
-def pressure_text(p_mpa: float) -> str:
+def sig(x: float, digits: int = 3) -> str:
+    """``x`` to ``digits`` significant digits, trailing zeros kept, no exponent below 1e6.
+
+    >>> sig(0.54), sig(156.0), sig(12345.6), sig(-3.2e-7)
+    ('0.540', '156', '12346', '-3.20e-07')
+    """
+    if 10 ** digits <= abs(x) < 1e6:
+        return f"{x:.0f}"
+    return f"{x:#.{digits}g}".rstrip(".")
+
+
+def pressure_text(p_mpa: float, digits: int = 3) -> str:
     """A pressure for people: Pa with mmHg in brackets.
 
     >>> pressure_text(-3.2e-5)
-    '-32 Pa (-0.24 mmHg)'
+    '-32.0 Pa (-0.24 mmHg)'
     """
     p = pa(p_mpa)
-    return f"{p:.3g} Pa ({p / PA_PER_MMHG:.2g} mmHg)"
+    return f"{sig(p, digits)} Pa ({p / PA_PER_MMHG:.2g} mmHg)"
+
+
+def length_text(x_cm: float, digits: int = 3) -> str:
+    """A length or displacement for people, in µm.
+
+    >>> length_text(-5.4e-5)
+    '-0.540 µm'
+    """
+    return f"{sig(um(x_cm), digits)} µm"
+
+
+def text(key: str, value, digits: int = 3) -> str:
+    """The summary value ``value`` of ``key`` for people: lengths in µm, pressures in Pa with
+    mmHg, stresses in Pa (``digits`` significant digits), other numbers to 5 digits, anything
+    else as it prints.
+
+    >>> text("p0", 3.03e-5), text("un_max_inward_center", 5.4e-5), text("S_eff_max", 2e-5)
+    ('30.3 Pa (0.23 mmHg)', '0.540 µm', '20.0 Pa')
+    """
+    q = QUANTITIES.get(key)
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        return str(value)
+    if q is not None and q.mmhg:
+        return pressure_text(value, digits)
+    if q is not None and q.shown:
+        return f"{sig(value * q.factor, digits)} {q.shown}"
+    return f"{value:.5g}" if isinstance(value, float) else str(value)
 
 
 def shown(key: str, value):
