@@ -20,6 +20,7 @@ from eyelens.fit import (CRITERIA, catalogue_from_dict, eye_scene, fit, fit_swee
                          parse_weights, rank)
 from eyelens.result import Result
 from eyelens.scene import Scene
+from eyelens.units import name_of
 
 ROOT = Path(__file__).resolve().parents[1]
 CATALOGUE = ROOT / "scenes" / "catalogues" / "paper_and_custom.toml"
@@ -255,7 +256,7 @@ def test_a_report_folder_eyelens_fit_did_not_write_is_refused_before_any_lens_ru
 
 def _ranking(out: Path) -> dict[str, dict]:
     lines = (out / "report" / "ranking.csv").read_text().splitlines()
-    head = lines[0].split(",")
+    head = [name_of(h) for h in lines[0].split(",")]  # p_abs_max_MPa -> p_abs_max
     return {r[1]: {k: float(v) if v else None for k, v in zip(head, r) if k not in ("lens",)}
             for r in (line.split(",") for line in lines[1:])}
 

@@ -5,30 +5,34 @@ coupled to an axisymmetric linear-elastic eye (P2 finite elements) by a staggere
 after Carichino, Maki, Ross et al., "Quantifying Ocular Surface Changes with Contact Lens Wear".
 
 Units at the Python boundary: lengths in cm, thickness tau in micrometres, moduli and
-pressures in MPa.
+pressures in MPa (:mod:`eyelens.units`). :func:`solve` runs one scene and returns a
+:class:`Result`; :mod:`eyelens.sweep` runs many, :mod:`eyelens.fit` ranks lenses.
+
+>>> import eyelens
+>>> eyelens.solve({"eye": {"model": "rigid"}})["converged"]
+True
 """
 from ._version import SOLVER_REVISION, __version__  # noqa: F401
 from .errors import EyelensError, ParameterError, SolverError  # noqa: E402
 from .scene import Scene  # noqa: E402
 
 
-def solve(scene=None, *, progress=None):
-    """Solve a scene and return its :class:`~eyelens.result.Result`; see :func:`eyelens.pipeline.solve`.
 
-    ``scene``: a :class:`Scene`, a dict of scene keys (docs/scene.md), a TOML path, or None for
-    the paper's baseline. Lengths in cm, thickness in um, moduli and pressures in MPa.
-
-    >>> import eyelens
-    >>> r = eyelens.solve({"eye": {"model": "rigid"}, "lens": {"E": 0.2}})   # no FE: the lens alone
-    >>> f"{r['p0']:.4e} MPa", r["n_vertices"]
-    ('6.0726e-05 MPa', 0)
-
-    Safe to call from several threads at once: each result is the one a serial call gives, bit
-    for bit, and the threads overlap in the C++ core (which releases the GIL).
-    """
-    from .pipeline import solve as _solve
-
-    return _solve(scene, progress=progress)
+def __getattr__(name):
+    """``eyelens.solve`` (:func:`eyelens.pipeline.solve`, docstring and all) and
+    ``eyelens.Result``, imported when first used: `import eyelens` stays cheap without them
+    (the pipeline pulls in the solver stages and provenance)."""
+    if name == "solve":
+        from .pipeline import solve
+        return solve
+    if name == "Result":
+        from .result import Result
+        return Result
+    raise AttributeError(f"module 'eyelens' has no attribute {name!r}")
 
 
-__all__ = ["Scene", "solve", "EyelensError", "ParameterError", "SolverError"]
+def __dir__():
+    return sorted([*globals(), "solve", "Result"])
+
+
+__all__ = ["Scene", "solve", "Result", "EyelensError", "ParameterError", "SolverError"]

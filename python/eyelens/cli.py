@@ -58,28 +58,23 @@ def _progress(quiet):
     return cb
 
 
-HEADLINE = [  # (summary key, label, scale, unit)
-    ("converged", "converged", None, ""), ("iterations", "iterations", None, ""),
-    ("Sigma", "Sigma = R'(0)", None, ""), ("p0", "p(0)", 1, "MPa"), ("p_min", "min p", 1, "MPa"),
-    ("p_edge", "p at the lens edge", 1, "MPa"), ("R_lens_edge", "deformed lens edge R", 1, "cm"),
-    ("un_max_inward_center", "max inward u_n, r <= 0.4", 1e4, "um"),
-    ("un_max_outward_limbus", "max outward u_n, 0.4 < r < 0.65", 1e4, "um"),
-    ("un_max_inward_edge", "max inward u_n, 0.65 <= r <= 0.8", 1e4, "um"),
-    ("u_max", "max |u| in the eye", 1e4, "um"), ("S_abs_max", "max |S_ij|", 1, "MPa"),
-    ("S_eff_max", "max effective stress", 1, "MPa"), ("n_vertices", "mesh vertices", None, ""),
-    ("wall_s", "wall time", 1, "s"),
-]
+# The summary keys of the `eyelens run` table, in this order; labels and units: eyelens.units.
+HEADLINE = ("converged", "iterations", "Sigma", "p0", "p_min", "p_edge", "R_lens_edge", "un_max_inward_center",
+            "un_max_outward_limbus", "un_max_inward_edge", "u_max", "S_abs_max", "S_eff_max", "n_vertices", "wall_s")
 
 
 def headline_table(summary: dict) -> str:
-    rows = []
-    for key, label, scale, unit in HEADLINE:
-        if key not in summary:
-            continue
-        v = summary[key]
-        txt = f"{v * scale:.5g} {unit}" if scale is not None else str(v)
-        rows.append(f"  {label:<36s} {txt}")
-    return "\n".join(rows)
+    """The console table of a result: displacements in µm, pressures in Pa (mmHg), stresses in Pa.
+
+    >>> print(headline_table({"converged": True, "p0": 3.03e-5, "un_max_inward_center": 5.4e-5}))
+      converged                            True
+      p(0)                                 30.30 Pa (0.23 mmHg)
+      max inward u_n, r <= 0.4 cm          0.5400 µm
+    """
+    from .units import QUANTITIES, text
+
+    return "\n".join(f"  {QUANTITIES[k].label if k in QUANTITIES else k:<36s} {text(k, summary[k], 4)}"
+                     for k in HEADLINE if k in summary)
 
 
 def cmd_run(a):

@@ -226,19 +226,57 @@ class _Plan:
 
 
 def solve(scene=None, *, progress=None) -> Result:
-    """Solve a scene (a :class:`Scene`, a dict, a TOML path, or None for the baseline).
+    """Solve one scene: the lens on the eye, coupled until lens and eye agree.
 
-    ``progress(n, du, dp)`` is called after every coupling iteration, on the calling thread. Raises
-    :class:`~eyelens.errors.SolverError` when the lens cannot conform to the eye at all;
-    a coupling that stops without converging returns a result with ``converged = False``
-    and ``stop_reason`` saying why.
+    Parameters
+    ----------
+    scene : Scene, dict, str or Path, optional
+        A :class:`~eyelens.scene.Scene`; a dict of scene keys, as nested tables or dotted names
+        (``{"lens": {"E": 0.4}}`` is ``{"lens.E": 0.4}``); the path of a TOML scene file; or
+        None, the paper's baseline. Every key left out takes its default. Units: lengths in
+        cm, the lens thickness in µm, moduli in MPa; ``eyelens scene`` prints every key with
+        its unit, default and allowed range.
+    progress : callable, optional
+        ``progress(n, du, dp)`` after coupling iteration ``n``, with the relative changes of
+        the displacement and the pressure (NaN at the first), on the calling thread.
 
+    Returns
+    -------
+    Result
+        A read-only mapping of the headline numbers (``result["p0"]``, ``result.keys()``;
+        lengths in cm, pressures and stresses in MPa: docs/outputs.md); the profiles
+        (``result.lens``, ``result.surface``, or as DataFrames ``result.lens_frame()``,
+        ``result.surface_frame()``), the fields, the history and the scene that ran;
+        ``result.save(folder)`` writes it. A coupling that stops without converging returns
+        a result with ``converged`` False and ``stop_reason`` saying why.
+
+    Raises
+    ------
+    ParameterError
+        A key that does not exist, a value out of its range, keys that contradict each
+        other: one line naming the key and what is allowed.
+    SolverError
+        The lens cannot conform to the eye at all.
+
+    Notes
+    -----
     Threads: any number of threads may call this at once, with any scenes; each result is the
     one a serial call gives, bit for bit. The cached meshes and factorized eyes are built once
     per key (concurrent callers of a key wait for it) and never changed afterwards: a
     homogeneous eye's modulus is a per-call view of the unit-modulus factorization. The C++
     stages release the GIL, so threads overlap there; solves on one factorization take turns
     only in its triangular solves.
+
+    Examples
+    --------
+    >>> import eyelens
+    >>> r = eyelens.solve({"eye": {"model": "rigid"}, "lens": {"E": 0.2}})   # no FE: the lens alone
+    >>> r.converged, f"{r['p0']:.4e} MPa", r["n_vertices"]
+    (True, '6.0726e-05 MPa', 0)
+    >>> eyelens.solve({"lens": {"E": -1}})
+    Traceback (most recent call last):
+    ...
+    eyelens.errors.ParameterError: lens.E = -1...
     """
     plan, st = _Plan(as_scene(scene)), Stages()             # scene, geometry
     if plan.rigid:

@@ -37,15 +37,16 @@ _PRESSURE = ("MPa", "Pa", PA_PER_MPA, True)
 _STRESS = ("MPa", "Pa", PA_PER_MPA)
 _NONE = ("", "", 1.0)
 
-# summary key -> Quantity: the headline numbers of a result (docs/outputs.md lists them).
+# summary key -> Quantity: the headline numbers of a result (docs/outputs.md lists them). The
+# labels are ASCII but for µ, which Latin-1 consoles print too.
 QUANTITIES = {k: Quantity(label, *u) for k, label, u in (
-    ("Sigma", "Σ = R'(0)", _NONE),
+    ("Sigma", "Sigma = R'(0)", _NONE),
     ("p0", "p(0)", _PRESSURE), ("p_min", "min p", _PRESSURE), ("p_max", "max p", _PRESSURE),
     ("p_edge", "p at the lens edge", _PRESSURE), ("p_abs_max", "peak |p|", _PRESSURE),
     ("R_lens_edge", "deformed lens edge R", ("cm", "cm", 1.0)),
-    ("un_max_inward_center", "max inward u_n, r ≤ 0.4 cm", _LENGTH),
+    ("un_max_inward_center", "max inward u_n, r <= 0.4 cm", _LENGTH),
     ("un_max_outward_limbus", "max outward u_n, 0.4 < r < 0.65 cm", _LENGTH),
-    ("un_max_inward_edge", "max inward u_n, 0.65 ≤ r ≤ 0.8 cm", _LENGTH),
+    ("un_max_inward_edge", "max inward u_n, 0.65 <= r <= 0.8 cm", _LENGTH),
     ("un_abs_max", "max |u_n|", _LENGTH), ("u_max", "max |u| in the eye", _LENGTH),
     ("S_abs_max", "max |S_ij|", _STRESS), ("S_eff_max", "max effective stress", _STRESS),
     ("iterations", "coupling iterations", _NONE), ("n_vertices", "mesh vertices", _NONE),
@@ -130,7 +131,7 @@ def pressure_text(p_mpa: float, digits: int = 3) -> str:
     '-32.0 Pa (-0.24 mmHg)'
     """
     p = pa(p_mpa)
-    return f"{sig(p, digits)} Pa ({p / PA_PER_MMHG:.2g} mmHg)"
+    return f"{sig(p, digits)} Pa ({sig(p / PA_PER_MMHG, 2)} mmHg)"
 
 
 def length_text(x_cm: float, digits: int = 3) -> str:

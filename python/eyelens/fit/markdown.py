@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from .. import __version__
+from .. import __version__, units
 from ..scene import Scene
 from .catalogue import FitPlan
 from .rank import CRITERIA, Ranked
@@ -54,7 +54,7 @@ def _head(plan: FitPlan) -> list[str]:
 
 def _ranking(ranked: list[Ranked], used: dict) -> list[str]:
     L = ["## Ranking (lower score is better)", "",
-         "| rank | lens | score | " + " | ".join(f"{k} [{CRITERIA[k].unit}]" for k in CRITERIA)
+         "| rank | lens | score | " + " | ".join(f"{k} [{_unit(k)}]" for k in CRITERIA)
          + r" | peak \|p\| at R [cm] |", "|---" * (4 + len(CRITERIA)) + "|"]
     for i, r in enumerate(ranked, 1):
         L.append(f"| {i} | `{r.name}` | {r.score:.3f} | "
@@ -71,11 +71,11 @@ def _criteria(ranked: list[Ranked], weights: dict, used: dict) -> list[str]:
          "| criterion | meaning | unit | weight | in the score | catalogue best |", "|---|---|---|---|---|---|"]
     for k, c in CRITERIA.items():
         best = min((r.values[k] for r in ranked if k in r.values), default=None)
-        L.append(f"| `{k}` | {c.meaning.replace('|', chr(92) + '|')} | {c.unit} | {weights.get(k, 0):g} | "
+        L.append(f"| `{k}` | {c.meaning.replace('|', chr(92) + '|')} | {_unit(k)} | {weights.get(k, 0):g} | "
                  f"{'yes' if k in used else 'no'} | {_fmt(k, best)} |")
     return L + ["", "Each criterion is a magnitude v ≥ 0 (no outward or inward displacement counts as 0). "
                 "With best = its smallest value among the ranked lenses and a floor f below which the model "
-                "does not resolve differences (1e-9 MPa for stresses and pressures, 1e-3 µm for displacements):",
+                "does not resolve differences (1e-3 Pa for stresses and pressures, 1e-3 µm for displacements):",
                 "", "    n = max(v, f) / max(best, f)        score = Σ w n / Σ w   (over the criteria in the score)",
                 "", "so the best lens in every criterion scores 1, and a lens twice the best in every criterion "
                 "scores 2. Set weights with `--weights NAME=W,...` or a `[weights]` table in the catalogue "
@@ -117,7 +117,16 @@ def _design(scene_dict: dict) -> dict:
             "E": s["lens.E"], "nu": s["lens.nu"]}
 
 
+def _unit(key: str) -> str:
+    """The unit of a criterion's column: µm, Pa, or for pressures Pa with mmHg in brackets."""
+    q = CRITERIA[key].quantity
+    return f"{q.shown} (mmHg)" if q.mmhg else q.shown
+
+
 def _fmt(key: str, v) -> str:
+    """A criterion's value in :func:`_unit`: ``32.10 (0.24)`` for a pressure of 32.1 Pa."""
     if v is None:
         return "—"
-    return f"{v * CRITERIA[key].scale:.4g}"
+    q = CRITERIA[key].quantity
+    x = v * q.factor
+    return f"{units.sig(x, 4)} ({units.sig(x / units.PA_PER_MMHG, 2)})" if q.mmhg else units.sig(x, 4)

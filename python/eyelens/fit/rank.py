@@ -14,27 +14,28 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from .. import units
 from ..errors import ParameterError
-
-UM = 1e4
 
 
 @dataclass(frozen=True)
 class Criterion:
-    key: str
+    key: str  # a summary key; its units (data files, report) are eyelens.units'
     meaning: str
-    unit: str
-    scale: float  # to the report's unit
     floor: float  # in the summary's unit: differences below this are below the model's resolution
     elastic_only: bool
 
+    @property
+    def quantity(self) -> units.Quantity:
+        return units.QUANTITIES[self.key]
+
 
 CRITERIA = {c.key: c for c in (
-    Criterion("S_eff_max", "maximum effective (von Mises) stress in the eye", "MPa", 1.0, 1e-9, True),
-    Criterion("p_abs_max", "peak suction pressure |p| under the lens", "MPa", 1.0, 1e-9, False),
-    Criterion("un_max_outward_limbus", "limbal displacement: max outward u_n for 0.4 < r < 0.65 cm", "µm", UM, 1e-7, True),
-    Criterion("un_max_inward_center", "central displacement: max inward u_n for r <= 0.4 cm", "µm", UM, 1e-7, True),
-    Criterion("p_edge", "|p| at the lens edge", "MPa", 1.0, 1e-9, False),
+    Criterion("S_eff_max", "maximum effective (von Mises) stress in the eye", 1e-9, True),
+    Criterion("p_abs_max", "peak suction pressure |p| under the lens", 1e-9, False),
+    Criterion("un_max_outward_limbus", "limbal displacement: max outward u_n for 0.4 < r < 0.65 cm", 1e-7, True),
+    Criterion("un_max_inward_center", "central displacement: max inward u_n for r <= 0.4 cm", 1e-7, True),
+    Criterion("p_edge", "|p| at the lens edge", 1e-9, False),
 )}
 DEFAULT_WEIGHTS = {k: 1.0 for k in CRITERIA}
 
@@ -60,6 +61,12 @@ def parse_weights(spec, where: str = "--weights") -> dict:
         if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:
             raise ParameterError(f"{where}: {k} = {v!r}: a weight must be a finite number >= 0")
     return {k: float(v) for k, v in spec.items()}
+
+
+def ranking_header(used) -> list[str]:
+    """The columns of ranking.csv: the criteria in the model's units (``S_eff_max_MPa``,
+    ``un_max_inward_center_cm``: :func:`eyelens.units.column`), then the normalised values ``n_<criterion>``."""
+    return ["rank", "lens", "score"] + [units.column(k) for k in CRITERIA] + [f"n_{k}" for k in used]
 
 
 @dataclass

@@ -17,7 +17,7 @@ from .. import folders
 from ..errors import ParameterError
 from .catalogue import FitPlan
 from .markdown import report_markdown
-from .rank import CRITERIA, Ranked
+from .rank import CRITERIA, Ranked, ranking_header
 
 REPORT, REPORT_KIND = "report", "fit-report"
 
@@ -64,7 +64,7 @@ def _figures(out: Path, stage: Path, plan: FitPlan, ranked: list[Ranked], used: 
 def _write_ranking_csv(path: Path, ranked: list[Ranked], used: dict):
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
-    w.writerow(["rank", "lens", "score"] + list(CRITERIA) + [f"n_{k}" for k in used])
+    w.writerow(ranking_header(used))
     for i, r in enumerate(ranked, 1):
         w.writerow([i, r.name, repr(r.score)] + [repr(r.values[k]) if k in r.values else "" for k in CRITERIA]
                    + [repr(r.normalised[k]) for k in used])

@@ -11,7 +11,8 @@ Modules, each one job:
 * :mod:`.case`: running one case in a worker and committing its folder; its row from its summary.
 * :mod:`.rows`: a case's row (``row.json``) and the checks of a row read back.
 * :mod:`.folder`: :class:`SweepFolder`: whose folder, the lock, the definition, verified case folders.
-* :mod:`.table`: the table's columns, ``table.csv`` / ``table.parquet`` written, ``table.csv`` read.
+* :mod:`.table`: the table's columns (named with their units), ``table.csv`` / ``table.parquet``
+  written, ``table.csv`` read, the table as a DataFrame or (a grid) an xarray Dataset.
 * :mod:`.atomic`: files replaced whole, and the temporary files killed writers left.
 * :mod:`.lanes`: where cases run (local processes, Dask, this process) and the plan of who runs what.
 * :mod:`.progress`: the progress line.
@@ -27,14 +28,15 @@ from .rows import STATUSES, new_row
 from .run import MAX_ATTEMPTS, SweepRun, WorkersDying, check_out, load_output, run_sweep
 from .spec import (DEFAULT_MAX_CASES, MAX_CASES_ENV, Case, Sweep, case_id, case_limit, check_case_count,
                    load_sweep, sweep_from_dict)
-from .table import HEADLINE, LEAD_COLUMNS, STATUS_COLUMNS, TEXT_COLUMNS, read_table, table_columns
+from .table import (HEADLINE, LEAD_COLUMNS, STATUS_COLUMNS, TEXT_COLUMNS, column_name, read_table, table_columns,
+                    table_dataset, table_frame)
 
 __all__ = [
     "Case", "Sweep", "case_id", "case_limit", "check_case_count", "load_sweep", "sweep_from_dict",
     "DEFAULT_MAX_CASES", "MAX_CASES_ENV",
     "solve_case", "execute_case", "commit_case", "flatten_summary", "new_row", "STATUSES",
     "SweepFolder", "Scan", "definition_difference",
-    "read_table", "table_columns", "HEADLINE", "LEAD_COLUMNS", "STATUS_COLUMNS", "TEXT_COLUMNS",
+    "read_table", "table_columns", "table_frame", "table_dataset", "column_name", "HEADLINE", "LEAD_COLUMNS", "STATUS_COLUMNS", "TEXT_COLUMNS",
     "Lane", "InlineExecutor", "local_lanes", "dask_lanes", "plan", "cache_key", "executor_for",
     "Progress", "CheckProgress",
     "run_sweep", "SweepRun", "check_out", "load_output", "WorkersDying", "MAX_ATTEMPTS",

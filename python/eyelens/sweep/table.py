@@ -1,13 +1,24 @@
 """The table of a sweep: its columns, ``table.csv`` (and ``table.parquet`` when pyarrow is
-importable) written from the rows, and ``table.csv`` read back."""
+importable) written from the rows, ``table.csv`` read back, and the table as a pandas DataFrame
+or (a grid sweep) an xarray Dataset.
+
+The rows are keyed by the names of the summary and the scene (``p0``, ``lens.E``); the files
+and the frames name each column with its unit (``p0_MPa``, ``lens.E_MPa``:
+:func:`eyelens.units.column`), and :func:`read_table` gives the rows back under the plain
+names, from a table of this version or of an earlier one (whose headers had no units).
+"""
 from __future__ import annotations
 
 import csv
 import io
+import math
 import os
 from pathlib import Path
 from typing import Sequence
 
+from .. import frames, units
+from ..errors import ParameterError
+from ..scene import KEYS_BY_NAME
 from .atomic import temp_path, write_atomic
 
 TABLE_CSV, TABLE_PARQUET = "table.csv", "table.parquet"
@@ -45,14 +56,28 @@ def write_table(out: Path, params: Sequence[str], cases, rows: dict, parquet: bo
     table = [table_row(c, rows[c.id]) for c in cases if c.id in rows]
     cols = table_columns(table, params)
     buf = io.StringIO()
-    w = csv.DictWriter(buf, fieldnames=cols, extrasaction="ignore", lineterminator="\n")
-    w.writeheader()
-    for r in table:
-        w.writerow({k: _csv_value(r.get(k)) for k in cols})
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow([column_name(k) for k in cols])
+    w.writerows([_csv_value(r.get(k)) for k in cols] for r in table)
     write_atomic(out / TABLE_CSV, buf.getvalue())
     if parquet:
         _write_parquet(out / TABLE_PARQUET, table, cols)
     return table
+
+
+def column_unit(name: str) -> str:
+    """The model unit of a table column: a scene key's (eyelens.scene), else an output's."""
+    key = KEYS_BY_NAME.get(name)
+    return key.unit if key is not None else units.unit_of(name)
+
+
+def column_name(name: str) -> str:
+    """The column of ``name`` in table.csv, table.parquet and the frames.
+
+    >>> column_name("lens.E"), column_name("p0"), column_name("status"), column_name("time_s")
+    ('lens.E_MPa', 'p0_MPa', 'status', 'time_s')
+    """
+    return units.column(name, column_unit(name))
 
 
 def _csv_value(v):
@@ -69,16 +94,77 @@ def _write_parquet(path: Path, rows: list[dict], cols: list[str]):
         import pyarrow.parquet as pq
     except ImportError:
         return
-    data = {c: [r.get(c) for r in rows] for c in cols}
+    data = {column_name(c): [r.get(c) for r in rows] for c in cols}
     tmp = temp_path(path)
     pq.write_table(pa.table(data), tmp)
     os.replace(tmp, path)
 
 
 def read_table(path) -> list[dict]:
-    """table.csv back as dicts of typed values (numbers, booleans, strings; empty -> None)."""
+    """table.csv back as dicts of typed values (numbers, booleans, strings; empty -> None), keyed
+    by the plain names (``p0``, ``lens.E``), whether the headers have units or not (before 0.2)."""
     with open(path, newline="") as f:
-        return [{k: v if k in TEXT_COLUMNS else _parse(v) for k, v in r.items()} for r in csv.DictReader(f)]
+        reader = csv.reader(f)
+        names = [units.name_of(h, column_unit) for h in next(reader, [])]
+        return [{k: v if k in TEXT_COLUMNS else _parse(v) for k, v in zip(names, r)} for r in reader]
+
+
+def table_params(rows: list[dict]) -> list[str]:
+    """The swept keys of table rows: the columns between ``id`` and the status and version."""
+    keys = list(rows[0]) if rows else []
+    start = keys.index("id") + 1 if "id" in keys else 0
+    params = []
+    for k in keys[start:]:
+        if k in STATUS_COLUMNS or k in VERSION_COLUMNS:
+            break
+        params.append(k)
+    return params
+
+
+def table_frame(table):
+    """A sweep's table as a pandas DataFrame (the extra ``eyelens[frames]``), columns named as
+    in table.csv (``lens.E_MPa``, ``p0_MPa``, ``status``...), one row per case in case order.
+
+    ``table``: the rows (:attr:`SweepRun.rows`, :func:`read_table`), what :func:`run_sweep`
+    returned, an output folder or its table.csv.
+    """
+    pd = frames.require("pandas")
+    rows = _rows(table)
+    cols = table_columns(rows, table_params(rows))
+    return pd.DataFrame([[r.get(c) for c in cols] for r in rows], columns=[column_name(c) for c in cols])
+
+
+def table_dataset(table):
+    """A grid sweep's table as an xarray Dataset (the extra ``eyelens[frames]``) whose
+    dimensions are the swept keys (named as the table's columns: ``lens.E_MPa``) and whose
+    variables are the other columns, each with its model unit in ``attrs["units"]``.
+
+    ``table``: as for :func:`table_frame`. A sweep whose cases are not one case per point of
+    the grid of its swept keys (zipped keys, or cases missing) raises ParameterError.
+    """
+    frames.require("xarray")
+    rows = _rows(table)
+    params = table_params(rows)
+    values = [{r.get(k) for r in rows} for k in params]
+    points = {tuple(r.get(k) for k in params) for r in rows}
+    if not params or len(points) != len(rows) or math.prod(map(len, values)) != len(rows):
+        raise ParameterError(
+            f"table_dataset: the {len(rows)} cases are not a full grid of {', '.join(params) or 'swept keys'} "
+            f"({math.prod(map(len, values))} points): zipped keys or missing cases; use table_frame")
+    dims = [column_name(k) for k in params]
+    ds = table_frame(rows).set_index(dims).to_xarray()
+    for name in ds.variables:
+        unit = column_unit(units.name_of(name, column_unit))
+        if unit and unit != "-":
+            ds[name].attrs["units"] = unit
+    return ds
+
+
+def _rows(table) -> list[dict]:
+    if isinstance(table, (str, os.PathLike)):
+        p = Path(table)
+        return read_table(p / TABLE_CSV if p.is_dir() else p)
+    return list(getattr(table, "rows", table))
 
 
 def _parse(v: str):
