@@ -210,7 +210,7 @@ def test_the_table_keeps_the_git_commit_of_the_provenance_and_the_version_of_eve
     run_sweep(sw, tmp_path / "o", case_fn=fake_case, workers=0, progress=False)
     head = (tmp_path / "o" / "table.csv").read_text().splitlines()[0].split(",")
     assert [c for c in head if c.startswith("provenance.")] == ["provenance.git_commit"]
-    assert head[:9] == ["index", "id", "lens.E", "status", "error_type", "error", "time_s", "eyelens", "solver_revision"]
+    assert head[:9] == ["index", "id", "lens.E_MPa", "status", "error_type", "error", "time_s", "eyelens", "solver_revision"]
     for r in read_table(tmp_path / "o" / "table.csv"):  # the failed case too
         assert (r["eyelens"], r["solver_revision"]) == (eyelens.__version__, eyelens.SOLVER_REVISION)
 

@@ -10,6 +10,8 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
+from . import units
+
 DOC = "docs/paper-comparison.md"
 
 
@@ -44,7 +46,7 @@ def _num_row(id, scenario, statement, paper, ours, *, digits=None, sig=None, rel
         tol = max(tol, rel_tol * abs(paper))
     ok = abs(ours - paper) <= tol
     fmt = f"{{:.{max(digits or 0, 3)}g}}" if digits is None else f"{{:.{digits + 2}f}}"
-    return Row(id, scenario, statement, f"{paper:g} {unit}".strip(), f"{fmt.format(ours)} {unit}".strip(),
+    return Row(id, scenario, statement, f"{paper:g} {unit}".strip(), _ours(fmt.format(ours), ours, unit),
                f"{diff:+.1%}", "agrees" if ok else "differs", "" if ok else note)
 
 
@@ -54,8 +56,13 @@ def _bool_row(id, scenario, statement, holds, ours_text, note=""):
 
 
 def _bound_row(id, scenario, statement, bound, ours, unit="", note=""):
-    return Row(id, scenario, statement, f"< {bound:g} {unit}".strip(), f"{ours:.3g} {unit}".strip(), "",
+    return Row(id, scenario, statement, f"< {bound:g} {unit}".strip(), _ours(f"{ours:.3g}", ours, unit), "",
                "agrees" if ours < bound else "differs", "" if ours < bound else note)
+
+
+def _ours(text: str, ours: float, unit: str) -> str:
+    """Our number as the paper states it (its unit), and a pressure or stress also in Pa."""
+    return f"{text} MPa ({units.sig(units.pa(ours))} Pa)" if unit == "MPa" else f"{text} {unit}".strip()
 
 
 def write_comparison(rows: list[Row], out: Path):

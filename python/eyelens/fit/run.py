@@ -34,10 +34,51 @@ def fit(eye: str | Scene, catalogue, out, *, weights=None, overrides: dict | Non
         case_fn=None, executor=None, workers: int | None = None, progress: bool = True,
         max_cases: int | None = None, extend: bool = False, restart: bool = False,
         reuse_other_versions: bool = False) -> FitReport:
-    """Run every lens of ``catalogue`` (a path or :class:`~eyelens.fit.catalogue.Catalogue`) on
-    ``eye`` and write the report (:mod:`eyelens.fit.report`) into ``out``, beside the sweep's
-    cases. ``weights``, ``overrides``, ``max_cases`` (the largest number of lenses): see
-    :func:`~eyelens.fit.catalogue.plan_fit`; the others: see :func:`run_fit`."""
+    """Run every lens of a catalogue on one eye, rank the lenses and write the report.
+
+    Parameters
+    ----------
+    eye : str or Scene
+        An eye preset name (``"average"``, ``"steep_cornea"``...), a scene file, or a Scene;
+        its lens keys are replaced by each candidate's.
+    catalogue : str, Path or Catalogue
+        The catalogue file (its format: :mod:`eyelens.fit.catalogue`) or one already read.
+    out : str or Path
+        The output folder: the sweep's cases, and ``report/`` with ``report.md`` (pressures in
+        Pa with mmHg, displacements in µm), ``ranking.csv`` (the model's units, named in the
+        header: ``S_eff_max_MPa``, ``un_max_inward_center_cm``) and the figures.
+    weights : str or dict, optional
+        ``"S_eff_max=1,p_abs_max=2"`` or a dict; the criteria and the score:
+        :mod:`eyelens.fit.rank`.
+    overrides, max_cases
+        Scene keys set on every case; the largest number of lenses
+        (:func:`~eyelens.fit.catalogue.plan_fit`).
+    case_fn, executor, workers, progress, extend, restart, reuse_other_versions
+        How the lenses run and how ``out`` is reused: see :func:`run_fit` and
+        :func:`~eyelens.sweep.run_sweep`.
+
+    Returns
+    -------
+    FitReport
+        The ranked lenses (best first), those not ranked, the weights in the score, and the
+        path of report.md.
+
+    Raises
+    ------
+    ParameterError
+        A bad catalogue, eye or weight, or an ``out`` (or its ``report/``) that eyelens did
+        not write; before any lens runs.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from eyelens.fit import catalogue_from_dict, fit
+    >>> cat = catalogue_from_dict({"lenses": {"soft": {"E": 0.1}, "stiff": {"E": 1.0}}})
+    >>> rep = fit(Scene({"eye": {"model": "rigid"}}), cat, tempfile.mkdtemp() + "/fit",   # the lens alone
+    ...           executor="inline", progress=False)
+    >>> [r.name for r in rep.ranked], rep.report.name
+    (['soft', 'stiff'], 'report.md')
+    """
     plan = plan_fit(eye, catalogue, weights=weights, overrides=overrides, max_cases=max_cases)
     return run_fit(plan, out, case_fn=case_fn, executor=executor, workers=workers, progress=progress,
                    extend=extend, restart=restart, reuse_other_versions=reuse_other_versions)

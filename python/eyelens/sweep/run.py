@@ -72,6 +72,34 @@ def run_sweep(sweep: Sweep | Sequence[Case], out, *, case_fn: Callable | None = 
         (normally they are computed again).
     progress : a progress line and notices on stderr.
     table_every_s : the table is regenerated at most this often while running, and at the end.
+
+    Returns
+    -------
+    SweepRun
+        ``rows``: one dict per case in case order, keyed by the swept keys and the summary's
+        names (``lens.E``, ``p0``: in the model's units, cm and MPa); the counts of cases
+        computed, kept, damaged. ``table_frame(run)`` / ``table_dataset(run)`` give the table
+        as a DataFrame / an xarray Dataset (the extra ``eyelens[frames]``).
+
+    Raises
+    ------
+    ParameterError
+        ``out`` is not new, empty or a sweep's folder, holds another definition (without
+        ``extend`` or ``restart``), or another process is running a sweep in it.
+    WorkersDying
+        Worker processes die before finishing any case.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from eyelens import sweep
+    >>> spec = sweep.sweep_from_dict({"base": {"eye": {"model": "rigid"}},           # the lens alone
+    ...                               "grid": {"lens.E": [0.1, 0.2]}})
+    >>> run = sweep.run_sweep(spec, tempfile.mkdtemp() + "/out", executor="inline", progress=False)
+    >>> [(r["lens.E"], r["status"], f"{r['p0']:.3e}") for r in run.rows]               # p0 in MPa
+    [(0.1, 'ok', '3.036e-05'), (0.2, 'ok', '6.073e-05')]
+    >>> run.computed, run.skipped
+    (2, 0)
     """
     if extend and restart:
         raise ParameterError("--extend and --restart: give one of them")
@@ -273,8 +301,25 @@ def _lane_broke(lane: Lane, futures: dict) -> Case:
 
 # -- reading an output folder -----------------------------------------------------------------
 def load_output(out) -> tuple[dict, list[dict]]:
-    """(sweep.json, the table's rows: the complete case folders, in case order) of an output
-    folder; rewrites the table from them, so it is current even after a crash."""
+    """The definition and the rows of a sweep's output folder, read from its verified case
+    folders; rewrites the table from them, so it is current even after a crash.
+
+    Parameters
+    ----------
+    out : str or Path
+        A folder written by :func:`run_sweep` (or ``eyelens sweep``, ``eyelens fit``).
+
+    Returns
+    -------
+    (dict, list of dict)
+        sweep.json (the definition) and the table's rows, one per complete case in case order,
+        keyed as :attr:`SweepRun.rows` (plain names; the units are in ``table.csv``'s headers).
+
+    Raises
+    ------
+    ParameterError
+        ``out`` is not a sweep's folder, or its sweep.json is damaged.
+    """
     folder = SweepFolder(out)
     meta = folder.read_sweep()
     cases = [Case(c["index"], c["id"], c["params"], {}) for c in meta["cases"]]
