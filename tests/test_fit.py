@@ -161,6 +161,13 @@ def test_fit_writes_a_ranked_report(tmp_path):
     assert folders.verify(report) is None and folders.read_manifest(report)["kind"] == "fit-report"
     lines = (report / "ranking.csv").read_text().splitlines()
     assert len(lines) == 1 + len(cat.lenses) and lines[1].startswith(f"1,{best.name},")
+    # ranking.csv in the model's units, named; report.md in µm and Pa (mmHg), as people read them
+    assert lines[0].split(",")[:8] == ["rank", "lens", "score", "S_eff_max_MPa", "p_abs_max_MPa",
+                                       "un_max_outward_limbus_cm", "un_max_inward_center_cm", "p_edge_MPa"]
+    head = next(line for line in text.splitlines() if line.startswith("| rank |"))
+    assert "| p_edge [Pa (mmHg)] |" in head and "| un_max_inward_center [µm] |" in head and "MPa" not in head
+    p_edge = best.values["p_edge"] * 1e6  # Pa
+    assert f"| {p_edge:#.4g} ({p_edge / 133.322387415:#.2g}) (best) |" in text
     # The peak |p| and where it acts come from the lens profile.
     s = np.linspace(0, 0.7, 50)
     assert best.row["R_p_abs_max"] == pytest.approx(1.01 * s[np.argmax(np.abs(np.sin(4 * s)))], rel=1e-14)
