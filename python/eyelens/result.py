@@ -45,7 +45,7 @@ class Result(Mapping):
     scene : the resolved scene (nested dict) that ran.
     summary : headline numbers (see ``docs/outputs.md``).
     lens : lens profiles on the lens reference grid ``s``: R, T, eta_r, eta_z, eta_n, eta_abs, p, p_fd.
-    surface : ocular-surface profiles on the Gamma_out nodes ``r``: u_r, u_z, u_n, u_abs (and stresses).
+    surface : ocular-surface profiles on the Gamma_out nodes ``r``: u_r, u_z, u_n, u_abs.
     fields : mesh ``points``, ``triangles`` and nodal ``u``, ``S`` (S_rr, S_zz, S_tt, S_rz), ``S_eff``, ``u_n``.
     strip : stresses in the surface strip on a grid ``r`` x ``d``: S_tn, S_tt, S_eff.
     history : coupling history ``du``, ``dp``, ``omega``.
