@@ -51,6 +51,13 @@ def test_repr_lists_few_changed_keys_and_counts_the_rest():
     assert len(text) <= REPR_MAX and "more)" in text and "eye.nu=0.45" in text
 
 
+def test_repr_of_a_long_scene_value_counts_it():
+    r_tab = [i / 200 for i in range(200)] + [1.0]
+    scene = eyelens.Scene({"lens": {"thickness": {"profile": "tabulated", "r": r_tab, "tau_um": [100.0] * 201}}})
+    text = repr(Result(scene=scene.to_dict(), summary={"converged": True}))
+    assert text.endswith("scene: baseline + lens.thickness.profile='tabulated' (+2 more)>") and len(text) <= REPR_MAX
+
+
 def test_repr_of_a_hand_made_or_empty_result():
     assert repr(Result(scene={}, summary={})) == "<Result NOT converged; scene: baseline>"
     # a scene an eyelens of another version wrote (an unknown key): no scene list, no error

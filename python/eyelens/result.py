@@ -131,6 +131,21 @@ class Result(Mapping):
         vtu : write ``fields.vtu`` (default: the scene's ``output.vtu``).
         extras : ``extras(result, folder)`` writes more files (the figures) into the folder
             before it is committed, so they belong to the same commit.
+
+        Returns
+        -------
+        Path
+            The folder: summary.json, lens_profile.csv and surface_profile.csv (model units,
+            named in the headers: docs/outputs.md), result.npz, fields.vtu, manifest.json.
+
+        Raises
+        ------
+        ParameterError
+            ``folder`` may not be written (see above); nothing was touched.
+        KeptConverged
+            This result did not converge and ``folder`` holds one that did.
+        OSError
+            The disk is full or read-only while writing: the old folder stays as it was.
         """
         path = folders.check_target(folder, overwrite=overwrite)
         old = folders.read_manifest(path) if path.is_dir() else None
@@ -157,7 +172,9 @@ class Result(Mapping):
 
     @staticmethod
     def load(folder) -> "Result":
-        """Read a result folder back; a folder that is not one, or is damaged, raises ParameterError.
+        """Read a result folder back (written by :meth:`save`, ``eyelens run`` or a sweep case),
+        its arrays bit for bit from result.npz; a folder that is not one, or whose files do not
+        match its manifest, raises ParameterError naming the file.
 
         >>> import tempfile, eyelens
         >>> r = eyelens.solve({"eye": {"model": "rigid"}})      # the lens alone: milliseconds
@@ -226,8 +243,11 @@ def _scene_text(scene: dict) -> str:
         if len(text) + len(p) > REPR_SCENE_CHARS:
             break
         text, shown = f"{text}, {p}" if text else p, shown + 1
-    more = f" (+{len(parts) - shown} more)" if shown < len(parts) else ""
-    return f"baseline + {text}{more}" if parts else "baseline"
+    if not parts:
+        return "baseline"
+    if not text:  # the first change alone is too long (a tabulated thickness)
+        return f"baseline + {len(parts)} keys changed"
+    return f"baseline + {text}" + (f" (+{len(parts) - shown} more)" if shown < len(parts) else "")
 
 
 def _write_csv(path: Path, cols: dict, first: str):

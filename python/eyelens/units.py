@@ -38,7 +38,7 @@ _STRESS = ("MPa", "Pa", PA_PER_MPA)
 _NONE = ("", "", 1.0)
 
 # summary key -> Quantity: the headline numbers of a result (docs/outputs.md lists them). The
-# labels are ASCII but for µ, which Latin-1 consoles print too.
+# labels are ASCII and the shown units use only µ beyond it, which Latin-1 consoles print too.
 QUANTITIES = {k: Quantity(label, *u) for k, label, u in (
     ("Sigma", "Sigma = R'(0)", _NONE),
     ("p0", "p(0)", _PRESSURE), ("p_min", "min p", _PRESSURE), ("p_max", "max p", _PRESSURE),
@@ -132,15 +132,6 @@ def pressure_text(p_mpa: float, digits: int = 3) -> str:
     """
     p = pa(p_mpa)
     return f"{sig(p, digits)} Pa ({sig(p / PA_PER_MMHG, 2)} mmHg)"
-
-
-def length_text(x_cm: float, digits: int = 3) -> str:
-    """A length or displacement for people, in µm.
-
-    >>> length_text(-5.4e-5)
-    '-0.540 µm'
-    """
-    return f"{sig(um(x_cm), digits)} µm"
 
 
 def text(key: str, value, digits: int = 3) -> str:

@@ -102,7 +102,8 @@ def _write_parquet(path: Path, rows: list[dict], cols: list[str]):
 
 def read_table(path) -> list[dict]:
     """table.csv back as dicts of typed values (numbers, booleans, strings; empty -> None), keyed
-    by the plain names (``p0``, ``lens.E``), whether the headers have units or not (before 0.2)."""
+    by the plain names (``p0``, ``lens.E``), whether the headers name units or are the plain
+    names (tables written before the units were named)."""
     with open(path, newline="") as f:
         reader = csv.reader(f)
         names = [units.name_of(h, column_unit) for h in next(reader, [])]
