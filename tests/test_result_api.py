@@ -123,3 +123,26 @@ def test_without_pandas_one_line_names_the_extra(rigid, monkeypatch):
         rigid.lens_frame()
     msg = str(e.value)
     assert "\n" not in msg and "pandas" in msg and "pip install 'eyelens[frames]'" in msg
+
+
+@pytest.mark.parametrize("name", ["solve", "sweep.run_sweep", "sweep.load_output", "sweep.table_frame",
+                                  "sweep.table_dataset", "fit.fit"])
+def test_public_functions_have_full_docstrings(name):
+    """help() shows parameters, returns, raises (and, but for load_output, a doctested example)."""
+    import importlib
+    import inspect
+
+    mod, _, attr = ("eyelens." + name).rpartition(".")
+    doc = inspect.getdoc(getattr(importlib.import_module(mod), attr))
+    sections = ["Parameters", "Returns", "Raises"] + ([] if attr == "load_output" else ["Examples"])
+    for s in sections:
+        assert f"\n{s}\n{'-' * len(s)}\n" in doc, (name, s)
+
+
+def test_eyelens_solve_is_the_pipelines_and_import_eyelens_does_not_load_it():
+    import subprocess
+
+    code = ("import sys, eyelens; before = 'eyelens.pipeline' in sys.modules; "
+            "from eyelens import pipeline; print(before, eyelens.solve is pipeline.solve, 'solve' in dir(eyelens))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.split() == ["False", "True", "True"]

@@ -123,11 +123,34 @@ def table_params(rows: list[dict]) -> list[str]:
 
 
 def table_frame(table):
-    """A sweep's table as a pandas DataFrame (the extra ``eyelens[frames]``), columns named as
-    in table.csv (``lens.E_MPa``, ``p0_MPa``, ``status``...), one row per case in case order.
+    """A sweep's table as a pandas DataFrame, one row per case in case order.
 
-    ``table``: the rows (:attr:`SweepRun.rows`, :func:`read_table`), what :func:`run_sweep`
-    returned, an output folder or its table.csv.
+    Parameters
+    ----------
+    table : list of dict, SweepRun, str or Path
+        The rows (:attr:`SweepRun.rows`, :func:`read_table`, :func:`load_output`), what
+        :func:`run_sweep` returned, an output folder, or its table.csv.
+
+    Returns
+    -------
+    pandas.DataFrame
+        The columns of table.csv, named with their units (``lens.E_MPa``, ``p0_MPa``,
+        ``status``...), the values in the model's units (cm, MPa).
+
+    Raises
+    ------
+    ImportError
+        pandas is not installed (the extra ``eyelens[frames]``).
+
+    Examples
+    --------
+    >>> rows = [{"index": i, "id": f"c{i}", "lens.E": E, "status": "ok", "p0": E / 4000}
+    ...         for i, E in enumerate([0.1, 0.2])]
+    >>> df = table_frame(rows)
+    >>> list(df.columns)
+    ['index', 'id', 'lens.E_MPa', 'status', 'error_type', 'error', 'time_s', 'eyelens', 'solver_revision', 'p0_MPa']
+    >>> df["p0_MPa"].tolist()
+    [2.5e-05, 5e-05]
     """
     pd = frames.require("pandas")
     rows = _rows(table)
@@ -136,12 +159,35 @@ def table_frame(table):
 
 
 def table_dataset(table):
-    """A grid sweep's table as an xarray Dataset (the extra ``eyelens[frames]``) whose
-    dimensions are the swept keys (named as the table's columns: ``lens.E_MPa``) and whose
-    variables are the other columns, each with its model unit in ``attrs["units"]``.
+    """A grid sweep's table as an xarray Dataset whose dimensions are the swept keys.
 
-    ``table``: as for :func:`table_frame`. A sweep whose cases are not one case per point of
-    the grid of its swept keys (zipped keys, or cases missing) raises ParameterError.
+    Parameters
+    ----------
+    table : list of dict, SweepRun, str or Path
+        As for :func:`table_frame`.
+
+    Returns
+    -------
+    xarray.Dataset
+        One dimension per swept key, named as the table's column (``lens.E_MPa``), its
+        coordinates the swept values; the other columns as variables, each with its model unit
+        in ``attrs["units"]``.
+
+    Raises
+    ------
+    ParameterError
+        The cases are not one per point of the grid of the swept keys (zipped keys, or cases
+        missing): :func:`table_frame` takes any table.
+    ImportError
+        pandas or xarray is not installed (the extra ``eyelens[frames]``).
+
+    Examples
+    --------
+    >>> rows = [{"index": i, "id": f"c{i}", "lens.E": E, "lens.shape": shape, "status": "ok", "p0": E / 4000}
+    ...         for i, (E, shape) in enumerate([(0.1, "flat"), (0.1, "steep"), (0.2, "flat"), (0.2, "steep")])]
+    >>> ds = table_dataset(rows)
+    >>> dict(ds.sizes), ds["p0_MPa"].attrs["units"]
+    ({'lens.E_MPa': 2, 'lens.shape': 2}, 'MPa')
     """
     frames.require("xarray")
     rows = _rows(table)
