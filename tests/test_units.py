@@ -122,3 +122,13 @@ def test_the_run_table_shows_um_and_pa_not_mpa():
     lines = {line[:38].strip(): line[38:].strip() for line in table.splitlines()}
     assert lines["p(0)"] == f"{1e6 * s['p0']:.2f} Pa ({1e6 * s['p0'] / MMHG_PA:.2f} mmHg)"  # 30.27 Pa: 4 digits
     assert lines["max inward u_n, r <= 0.4 cm"] == f"{1e4 * s['un_max_inward_center']:.4f} µm"
+
+
+def test_an_ascii_console_gets_um_not_a_traceback(monkeypatch):
+    import io
+
+    summary = {"converged": True, "p0": 3.03e-5, "un_max_inward_center": 5.4e-5}
+    assert "0.5400 µm" in cli.headline_table(summary)
+    monkeypatch.setattr(sys, "stdout", io.TextIOWrapper(io.BytesIO(), encoding="ascii"))
+    table = cli.headline_table(summary)
+    assert "0.5400 um" in table and table.isascii()

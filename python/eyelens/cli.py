@@ -73,8 +73,13 @@ def headline_table(summary: dict) -> str:
     """
     from .units import QUANTITIES, text
 
-    return "\n".join(f"  {QUANTITIES[k].label if k in QUANTITIES else k:<36s} {text(k, summary[k], 4)}"
-                     for k in HEADLINE if k in summary)
+    table = "\n".join(f"  {QUANTITIES[k].label if k in QUANTITIES else k:<36s} {text(k, summary[k], 4)}"
+                      for k in HEADLINE if k in summary)
+    try:  # a console that cannot print µ (PYTHONIOENCODING=ascii) gets um, not a traceback
+        table.encode(getattr(sys.stdout, "encoding", None) or "utf-8")
+    except UnicodeEncodeError:
+        table = table.replace("µ", "u")
+    return table
 
 
 def cmd_run(a):
