@@ -170,7 +170,7 @@ def table_dataset(table):
     -------
     xarray.Dataset
         One dimension per swept key, named as the table's column (``lens.E_MPa``), its
-        coordinates the swept values; the other columns as variables, each with its model unit
+        coordinates the swept values, sorted; the other columns as variables, each with its model unit
         in ``attrs["units"]``.
 
     Raises
