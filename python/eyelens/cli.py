@@ -39,9 +39,11 @@ def parse_set(items) -> dict:
 
 
 def load_scene(path, sets, accuracy=None):
+    """The scene of a file or shipped name (``baseline``, ``paper/heterogeneous``), with --set."""
+    from . import scene_files
     from .scene import Scene
 
-    base = Scene.from_toml(path) if path else Scene()
+    base = Scene(scene_files.read(path, "scene")) if path else Scene()
     over = parse_set(sets)
     if accuracy:
         over["accuracy"] = accuracy
@@ -136,9 +138,9 @@ def cmd_geometry(a):
 def cmd_paper(a):
     from . import paper
 
-    unknown = set(a.only or ()) - set(paper.SCENARIOS)
-    if unknown:
-        raise ParameterError(f"--only {sorted(unknown)}: allowed scenarios are {paper.SCENARIOS}")
+    unknown = [n for n in a.only or () if n not in paper.SCENARIOS]
+    if unknown:  # not argparse's choices: its error is two lines (usage and message)
+        raise ParameterError(f"--only {' '.join(unknown)}: allowed scenarios are {', '.join(paper.SCENARIOS)}")
     from . import folders
 
     folders.check_target(a.out, overwrite=a.overwrite)  # before the banner and the work
@@ -148,12 +150,19 @@ def cmd_paper(a):
 
 
 def cmd_scene(a):
+    from . import scene_files
     from .scene_reference import reference_markdown
 
-    if a.check:
+    if a.list:
+        files = scene_files.listing()
+        width = max(map(len, files))
+        print(f"shipped scene files, in {scene_files.scenes_dir()}:")
+        for name, (kind, desc) in files.items():
+            print(f"  {name:<{width}s}  {kind:<9s}  {desc}")
+    elif a.check:
         for path in a.check:
-            load_scene(path, [])
-            print(f"{path}: ok")
+            what = scene_files.check(path)
+            print(f"{path}: ok ({what})")
     else:
         print(reference_markdown(), end="")
     return 0
@@ -163,6 +172,8 @@ def cmd_sweep(a):
     from . import sweep as sw
     from .plots.sweep import plot_sweep
 
+    from . import scene_files
+
     target = Path(a.sweep)
     if target.is_dir():  # an existing output folder: draw it
         if not a.plot:
@@ -170,7 +181,9 @@ def cmd_sweep(a):
         meta, rows = sw.load_output(target)
         _print_plots(plot_sweep(meta, rows, target))
         return 0
-    spec = sw.load_sweep(target, overrides=parse_set(a.set), max_cases=a.max_cases)
+    target = scene_files.find(a.sweep, "sweep")  # a shipped name (sweeps/E_lens) if no such file
+    spec = sw.sweep_from_dict(scene_files.read(target, "sweep"), base_dir=target.parent, overrides=parse_set(a.set),
+                              source=str(target), max_cases=a.max_cases)
     out = Path(a.out or Path("out/sweeps") / target.stem)
     sw.check_out(out, spec, a.extend, a.restart)  # before the banner and a Dask cluster
     print(f"eyelens sweep: {target} ({len(spec.cases)} cases) -> {out}", file=sys.stderr)
@@ -190,9 +203,11 @@ def _print_plots(paths):
 
 
 def cmd_fit(a):
-    from . import fit, sweep as sw
+    from . import fit, scene_files, sweep as sw
 
-    plan = fit.plan_fit(a.eye, a.lenses, weights=a.weights, overrides=parse_set(a.set), max_cases=a.max_cases)
+    lenses = scene_files.find(a.lenses, "catalogue")  # a shipped name (catalogues/...) if no such file
+    catalogue = fit.catalogue_from_dict(scene_files.read(lenses, "catalogue"), source=str(lenses))
+    plan = fit.plan_fit(a.eye, catalogue, weights=a.weights, overrides=parse_set(a.set), max_cases=a.max_cases)
     fit.check_out(a.out, plan, a.extend, a.restart)  # before the banner and a Dask cluster
     print(f"eyelens fit: {a.lenses} on eye {a.eye} -> {a.out}", file=sys.stderr)
     with sw.executor_for(a.dask, a.workers) as ex:
@@ -208,13 +223,15 @@ def build_parser() -> argparse.ArgumentParser:
         "Soft contact lens on the open eye: the Maki-Ross lens coupled to an axisymmetric "
         "linear-elastic eye (Carichino, Maki, Ross et al.). Lengths in cm, moduli and "
         "pressures in MPa, lens thickness in um."))
+    p.add_argument("--version", action=_Version, help="print the version (and the core's git commit) and exit")
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     r = sub.add_parser("run", help="solve one scene and write its result folder and figures",
                        description="Solve one scene (the paper's baseline when none is given), print "
                                    "the headline numbers and write summary.json, profile CSVs, result.npz, "
                                    "fields.vtu and the figures standard.png and stresses.png.")
-    r.add_argument("scene", nargs="?", help="scene TOML file (default: the paper's baseline)")
+    r.add_argument("scene", nargs="?", help="scene TOML file, or the name of a shipped one (baseline, "
+                   "paper/heterogeneous; eyelens scene --list); default: the paper's baseline")
     r.add_argument("--out", default="out/run", help="result folder (default: %(default)s)")
     r.add_argument("--set", action="append", metavar="KEY=VALUE",
                    help="override a scene key, e.g. --set lens.E=0.4 (repeatable)")
@@ -236,7 +253,9 @@ def build_parser() -> argparse.ArgumentParser:
                         description="Run the paper's scenarios, write their figures (PNG) and comparison.md / "
                                     "comparison.csv: one row per quantitative statement of the paper.")
     pp.add_argument("--out", default="out/paper", help="output folder (default: %(default)s)")
-    pp.add_argument("--only", nargs="+", metavar="NAME", help="run only these scenarios")
+    from .paper import SCENARIOS
+
+    pp.add_argument("--only", nargs="+", metavar="NAME", help=f"run only these scenarios: {', '.join(SCENARIOS)}")
     pp.add_argument("--workers", type=int, default=2, help="parallel processes (default: %(default)s)")
     _overwrite_args(pp)
     pp.set_defaults(func=cmd_paper)
@@ -246,7 +265,8 @@ def build_parser() -> argparse.ArgumentParser:
                                    "Dask; finished cases are kept, so a rerun resumes. Writes cases/<id>/, "
                                    "table.csv and, with --plot, the headline outputs against each swept key. "
                                    "Exit status 4 if a case failed, 3 if one did not converge.")
-    w.add_argument("sweep", help="sweep TOML file, or (with --plot) an existing sweep output folder")
+    w.add_argument("sweep", help="sweep TOML file, the name of a shipped one (sweeps/E_lens; eyelens scene "
+                   "--list), or (with --plot) an existing sweep output folder")
     w.add_argument("--out", help="output folder (default: out/sweeps/<sweep file name>)")
     _parallel_args(w)
     w.add_argument("--plot", action="store_true", help="draw sweep_<key>.png for each swept key")
@@ -259,7 +279,8 @@ def build_parser() -> argparse.ArgumentParser:
                        description="Run each lens of a catalogue (docs/sweeps.md) on the eye as a sweep and "
                                    "write report.md, ranking.csv and figures. Exit status 4 if a lens failed.")
     f.add_argument("--eye", required=True, help="eye preset (flat_cornea, average, steep_cornea, flat_sclera) or scene file")
-    f.add_argument("--lenses", required=True, metavar="CATALOGUE.toml", help="lens catalogue")
+    f.add_argument("--lenses", required=True, metavar="CATALOGUE.toml", help="lens catalogue file, or the "
+                   "name of a shipped one (catalogues/paper_and_custom)")
     f.add_argument("--out", default="out/fit", help="output folder (default: %(default)s)")
     f.add_argument("--weights", metavar="NAME=W,...", help="criterion weights, e.g. S_eff_max=2,p_edge=0")
     _parallel_args(f)
@@ -268,10 +289,41 @@ def build_parser() -> argparse.ArgumentParser:
     _resume_args(f)
     f.set_defaults(func=cmd_fit)
 
-    s = sub.add_parser("scene", help="print the scene-key reference, or validate scene files")
-    s.add_argument("--check", nargs="+", metavar="SCENE", help="validate these scene files")
+    s = sub.add_parser("scene", help="print the scene-key reference, list the shipped scenes, or validate files",
+                       description="Print the scene-key reference (the text of docs/scene.md), list the "
+                                   "scene files shipped with eyelens, or validate scene, sweep and catalogue files.")
+    m = s.add_mutually_exclusive_group()
+    m.add_argument("--list", action="store_true", help="list the shipped scene, sweep and catalogue files")
+    m.add_argument("--check", nargs="+", metavar="FILE", help="validate these files (scenes, sweeps or "
+                   "catalogues: the kind is read from the file)")
     s.set_defaults(func=cmd_scene)
     return p
+
+
+class _Version(argparse.Action):
+    """--version, read when asked (importing the core costs every other command nothing)."""
+
+    def __init__(self, option_strings, dest, **kw):
+        super().__init__(option_strings, dest, nargs=0, default=argparse.SUPPRESS, **kw)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        print(version_text())
+        parser.exit()
+
+
+def version_text() -> str:
+    """``eyelens X.Y.Z``, with the git commit the core was built from when the build knew it."""
+    from ._version import __version__
+
+    try:
+        from ._core import build_info
+        info = build_info()
+    except ImportError:  # a checkout whose core is not built: the version is still known
+        return f"eyelens {__version__} (core not built)"
+    commit = info.get("git_commit")
+    if not commit:
+        return f"eyelens {__version__}"
+    return f"eyelens {__version__} (core built from git {commit[:12]}{', modified' if info.get('git_dirty') else ''})"
 
 
 def _overwrite_args(p, converged=False):

@@ -11,6 +11,7 @@ out-of-range values raise :class:`~eyelens.errors.ParameterError` naming the key
 """
 from __future__ import annotations
 
+import difflib
 import functools
 import json
 import math
@@ -22,6 +23,7 @@ from typing import Any, Callable
 from . import geometry
 from .errors import ParameterError, check_number, check_range, plain, show
 from .files import MAX_DEPTH, read_toml
+from .units import MM_PER_CM
 
 
 @dataclass(frozen=True)
@@ -42,14 +44,29 @@ class SceneGeometry:
     thickness: geometry.Thickness
 
 
+@dataclass(frozen=True)
+class _Range:
+    """The check of a number key; its bounds stay readable, so an alias in other units can
+    convert them (:data:`ALIASES`)."""
+
+    lo: float
+    hi: float
+    lo_open: bool = False
+    hi_open: bool = False
+    optional: bool = False  # None (unset) is allowed
+
+    def __call__(self, k, v):
+        if v is None and self.optional:
+            return None
+        return check_range(k, v, self.lo, self.hi, lo_open=self.lo_open, hi_open=self.hi_open)
+
+
 def _num(lo, hi, lo_open=False, hi_open=False):
-    return lambda k, v: check_range(k, v, lo, hi, lo_open=lo_open, hi_open=hi_open)
+    return _Range(lo, hi, lo_open, hi_open)
 
 
 def _opt_num(lo, hi, lo_open=False):
-    def f(k, v):
-        return None if v is None else check_range(k, v, lo, hi, lo_open=lo_open)
-    return f
+    return _Range(lo, hi, lo_open, optional=True)
 
 
 def _int(lo, hi):
@@ -161,6 +178,42 @@ KEYS = [
 ]
 KEYS_BY_NAME = {k.name: k for k in KEYS}
 
+
+@dataclass(frozen=True)
+class Alias:
+    """A key in the units lens fitters speak (mm, µm, Q): ``value = factor * key's value``.
+    Its range is the key's, converted; the scene stores the key (summary.json names it)."""
+
+    name: str
+    key: str
+    factor: float
+    unit: str
+    doc: str
+
+    def to_key(self, v):
+        """The key's value for the alias value ``v``, refused in the alias's own units."""
+        rule = KEYS_BY_NAME[self.key].check
+        if v is None and rule.optional:
+            return None
+        (lo, lo_open), (hi, hi_open) = sorted([(_tidy(rule.lo * self.factor), rule.lo_open),
+                                               (_tidy(rule.hi * self.factor), rule.hi_open)])
+        x = check_range(self.name, v, lo, hi, lo_open=lo_open, hi_open=hi_open) / self.factor + 0.0
+        return min(max(x, rule.lo), rule.hi)  # an end converted back may miss the key's bound by one rounding
+
+
+def _tidy(x: float) -> float:
+    return float(f"{x:.12g}") + 0.0  # 0.3 cm * 10 shown as 3 mm, not 3.0000000000000004; -0 as 0
+
+
+ALIASES = {a.name: a for a in (
+    Alias("lens.base_curve_mm", "lens.K", MM_PER_CM, "mm", "base curve: lens.K in mm"),
+    Alias("lens.diameter_mm", "lens.R_lens", 2 * MM_PER_CM, "mm", "lens diameter: 2 lens.R_lens (the radius of the undeformed lens) in mm"),
+    Alias("lens.center_thickness_um", "lens.thickness.tau", 1.0, "um", "centre thickness: lens.thickness.tau, the constant profile's thickness"),
+    Alias("eye.cornea_radius_mm", "eye.K_c", MM_PER_CM, "mm", "apex radius of the cornea: eye.K_c in mm"),
+    Alias("eye.Q", "eye.e2", -1.0, "-", "corneal asphericity Q = -e^2: eye.e2 = -eye.Q (a prolate cornea has Q < 0)"),
+    Alias("eye.sclera_radius_mm", "eye.R_s", MM_PER_CM, "mm", "radius of the scleral sphere: eye.R_s in mm"),
+)}
+
 # Values that the accuracy presets give to keys left unset, chosen from the measurements of
 # bench/speed_accuracy.py (docs/accuracy.md). fast: the fastest setting within 1 % on u_n and p
 # (with a 2x margin) on the baseline, a stiff lens and the heterogeneous eye; its stresses are
@@ -197,6 +250,51 @@ def default(name: str):
 # Names under which keys are grouped (lens, lens.thickness, ...): an empty table of that name
 # is harmless, any other empty table is a key without a value or a misspelt section.
 SECTIONS = {k.name.rsplit(".", i)[0] for k in KEYS for i in range(1, k.name.count(".") + 1)}
+
+
+SEE_KEYS = "`eyelens scene` lists the keys"  # the reference a pip user has (docs/scene.md is its text)
+
+
+def canonical_name(name: str) -> str:
+    """The key that ``name`` (a key or an alias) sets; an unknown name is refused with a hint."""
+    if name in KEYS_BY_NAME:
+        return name
+    if name in ALIASES:
+        return ALIASES[name].key
+    raise ParameterError(f"unknown scene key {show(name)}{key_hint(name)}; {SEE_KEYS}")
+
+
+def canonical(given: dict) -> dict:
+    """Dotted keys (aliases among them) as the keys they set, the aliases' values converted and
+    checked; a quantity given under two of its names is refused, naming both."""
+    out, spelt = {}, {}
+    for name, v in given.items():
+        key = canonical_name(name)
+        if key in out:
+            raise ParameterError(f"{spelt[key]} and {name} are the same quantity ({key}); give one of them")
+        out[key], spelt[key] = ALIASES[name].to_key(plain(v)) if name in ALIASES else v, name
+    return out
+
+
+def key_hint(name: str, within: str = "") -> str:
+    """Why ``name`` is not a key, in brackets to append to the message: the keys a section holds,
+    that a key is not a section, or the closest keys (the same last part, else difflib's).
+    ``within`` is a prefix that the caller's names leave out (a catalogue's "lens."); the hint
+    then names keys without it."""
+    full, names = within + name, [n for n in (*KEYS_BY_NAME, *ALIASES) if n.startswith(within)]
+    if full in SECTIONS:
+        held = sorted({n[len(full) + 1:].split(".")[0] + (".*" if n.count(".") > full.count(".") + 1 else "")
+                       for n in names if n.startswith(full + ".")}, key=str.lower)
+        return f" (a section: it holds {', '.join(held)})"
+    parts = full.split(".")
+    parent = next((".".join(parts[:i]) for i in range(1, len(parts)) if ".".join(parts[:i]) in names), None)
+    if parent:
+        return f" ({show(parent[len(within):])} is a key, not a section: give it a value)"
+    close = sorted((n for n in names if n.rsplit(".", 1)[-1].lower() == parts[-1].lower()),
+                   key=lambda n: n.split(".")[0] != parts[0])  # its own section's first
+    # 0.8: a typo or a wrong case matches ('lens.Ee', 'lens.e'); a shared section alone does not
+    close += [n for n in difflib.get_close_matches(full, names, n=3, cutoff=0.8) if n not in close]
+    return f" (did you mean {' or '.join(show(n[len(within):]) for n in close[:3])}?)" if close else ""
 
 
 def _flatten(d: dict, keep_empty: bool = False) -> dict:
@@ -258,10 +356,8 @@ class Scene:
         if data is not None and not isinstance(data, dict):
             raise ParameterError(f"scene = {show(data)}: expected a dict of scene keys, got {type(data).__name__}")
         values = {k.name: k.default for k in KEYS}
-        given = {**_given(data or {}), **_given(flat)}
+        given = {**canonical(_given(data or {})), **canonical(_given(flat))}  # --set overrides the file
         for name, v in given.items():
-            if name not in KEYS_BY_NAME:
-                raise ParameterError(f"unknown scene key {show(name)}; see docs/scene.md for the keys")
             values[name] = check_key(name, v)
         self._given = set(given)
         self._values = values

@@ -9,6 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 UM_PER_CM = 1e4
+MM_PER_CM = 10.0
 PA_PER_MPA = 1e6
 PA_PER_MMHG = 133.322387415  # conventional millimetre of mercury (BS 350)
 

@@ -27,7 +27,7 @@ import numpy as np
 from .. import geometry
 from ..errors import ParameterError
 from ..files import read_toml
-from ..scene import KEYS_BY_NAME, Scene, _flatten
+from ..scene import ALIASES, KEYS_BY_NAME, SEE_KEYS, Scene, _flatten, canonical, key_hint
 from ..sweep import Case, Sweep, case_id, case_limit, check_case_count, solve_case
 from .rank import DEFAULT_WEIGHTS, parse_weights
 
@@ -71,11 +71,14 @@ def catalogue_from_dict(data: dict, source: str = "") -> Catalogue:
         if not isinstance(entry, dict):
             raise ParameterError(f"catalogue lenses.{name}: expected a table of lens keys")
         flat = _flatten({k: v for k, v in entry.items() if k not in LENS_EXTRA})
-        keys = {}
-        for k, v in flat.items():
-            if f"lens.{k}" not in KEYS_BY_NAME:
-                raise ParameterError(f"catalogue lenses.{name}.{k}: not a lens key (see the lens.* keys in docs/scene.md)")
-            keys[f"lens.{k}"] = v
+        for k in flat:
+            if f"lens.{k}" not in KEYS_BY_NAME and f"lens.{k}" not in ALIASES:
+                raise ParameterError(f"catalogue lenses.{name}.{k}: not a lens key{key_hint(k, within='lens.')}; "
+                                     f"{SEE_KEYS} (lens.*)")
+        try:  # aliases (base_curve_mm ...) as the keys they set, as in a scene
+            keys = canonical({f"lens.{k}": v for k, v in flat.items()})
+        except ParameterError as e:
+            raise ParameterError(f"catalogue lenses.{name}: {e}") from None
         out.append(Candidate(name, str(entry.get("label", name)), keys))
     weights = parse_weights(data.get("weights", {}), where="catalogue [weights]")
     return Catalogue(out, weights, str(data.get("description", "")), source, data.get("max_cases"))

@@ -34,7 +34,7 @@ from typing import Sequence
 
 from ..errors import ParameterError
 from ..files import read_toml
-from ..scene import KEYS_BY_NAME, Scene
+from ..scene import ALIASES, KEYS_BY_NAME, Scene, canonical_name
 
 RANGE_KINDS = ("linspace", "logspace")
 TOP_LEVEL = ("description", "base", "grid", "zip", "outputs", "max_cases")
@@ -93,9 +93,11 @@ class Sweep:
         grid = _axes("grid", grid or {})
         groups = [_zip_axes(f"zip[{i}]" if len(zips) > 1 else "zip", z) for i, z in enumerate(zips or [])]
         params = list(grid) + [k for g in groups for k in g]
-        dup = sorted({k for k in params if params.count(k) > 1})
+        keys = [canonical_name(k) for k in params]  # lens.K and lens.base_curve_mm are one key
+        dup = [[p for p, k in zip(params, keys) if k == key] for key in dict.fromkeys(keys) if keys.count(key) > 1]
         if dup:
-            raise ParameterError(f"sweep: key {dup[0]!r} is swept twice (in [grid] and [zip], or in two zip groups)")
+            also = f", also as {dup[0][1]!r} (one quantity)" if dup[0][1] != dup[0][0] else ""
+            raise ParameterError(f"sweep: key {dup[0][0]!r} is swept twice{also} (in [grid] and [zip], or in two zip groups)")
         limit = max_cases if isinstance(max_cases, tuple) else case_limit(("--max-cases", max_cases))
         _check_count(grid, groups, limit)
         factors = [[{k: v} for v in _values(*spec)] for k, spec in grid.items()] + [_zip_rows(g) for g in groups]
@@ -228,7 +230,7 @@ def _leaves(section: str, table: dict) -> dict:
     out = {}
     for k, v in table.items():
         name = k if not section else f"{section}.{k}"
-        if isinstance(v, dict) and not _is_range(v) and name not in KEYS_BY_NAME:
+        if isinstance(v, dict) and not _is_range(v) and name not in KEYS_BY_NAME and name not in ALIASES:
             out.update(_leaves(name, v))
         else:
             out[name] = v
@@ -242,8 +244,10 @@ def _axes(section: str, table: dict) -> dict[str, tuple]:
     axes = {}
     for key, v in _leaves("", table).items():
         where = f"{section}.{key}"
-        if key not in KEYS_BY_NAME:
-            raise ParameterError(f"sweep {where}: unknown scene key {key!r}; see docs/scene.md for the keys")
+        try:
+            canonical_name(key)
+        except ParameterError as e:
+            raise ParameterError(f"sweep {where}: {e}") from None
         axes[key] = (where, v, _length(where, v))
     return axes
 
