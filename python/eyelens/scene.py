@@ -190,14 +190,19 @@ class Alias:
     unit: str
     doc: str
 
+    def bounds(self) -> tuple[tuple[float, bool], tuple[float, bool]]:
+        """((lo, open), (hi, open)): the key's range in the alias's units."""
+        rule = KEYS_BY_NAME[self.key].check
+        return tuple(sorted([(_tidy(rule.lo * self.factor), rule.lo_open), (_tidy(rule.hi * self.factor), rule.hi_open)]))
+
     def to_key(self, v):
         """The key's value for the alias value ``v``, refused in the alias's own units."""
         rule = KEYS_BY_NAME[self.key].check
         if v is None and rule.optional:
             return None
-        (lo, lo_open), (hi, hi_open) = sorted([(_tidy(rule.lo * self.factor), rule.lo_open),
-                                               (_tidy(rule.hi * self.factor), rule.hi_open)])
-        x = check_range(self.name, v, lo, hi, lo_open=lo_open, hi_open=hi_open) / self.factor + 0.0
+        (lo, lo_open), (hi, hi_open) = self.bounds()
+        # 12 digits: 8.4 mm is the 0.84 cm of lens.K = 0.84 (one case id), not 0.8400000000000001
+        x = _tidy(check_range(self.name, v, lo, hi, lo_open=lo_open, hi_open=hi_open) / self.factor)
         return min(max(x, rule.lo), rule.hi)  # an end converted back may miss the key's bound by one rounding
 
 
@@ -206,12 +211,12 @@ def _tidy(x: float) -> float:
 
 
 ALIASES = {a.name: a for a in (
-    Alias("lens.base_curve_mm", "lens.K", MM_PER_CM, "mm", "base curve: lens.K in mm"),
-    Alias("lens.diameter_mm", "lens.R_lens", 2 * MM_PER_CM, "mm", "lens diameter: 2 lens.R_lens (the radius of the undeformed lens) in mm"),
-    Alias("lens.center_thickness_um", "lens.thickness.tau", 1.0, "um", "centre thickness: lens.thickness.tau, the constant profile's thickness"),
-    Alias("eye.cornea_radius_mm", "eye.K_c", MM_PER_CM, "mm", "apex radius of the cornea: eye.K_c in mm"),
-    Alias("eye.Q", "eye.e2", -1.0, "-", "corneal asphericity Q = -e^2: eye.e2 = -eye.Q (a prolate cornea has Q < 0)"),
-    Alias("eye.sclera_radius_mm", "eye.R_s", MM_PER_CM, "mm", "radius of the scleral sphere: eye.R_s in mm"),
+    Alias("lens.base_curve_mm", "lens.K", MM_PER_CM, "mm", "base curve: the posterior apex radius"),
+    Alias("lens.diameter_mm", "lens.R_lens", 2 * MM_PER_CM, "mm", "diameter of the undeformed lens (twice its radius lens.R_lens)"),
+    Alias("lens.center_thickness_um", "lens.thickness.tau", 1.0, "um", "centre thickness: the thickness of the constant profile (lens.thickness.profile = constant)"),
+    Alias("eye.cornea_radius_mm", "eye.K_c", MM_PER_CM, "mm", "apex radius of the cornea"),
+    Alias("eye.Q", "eye.e2", -1.0, "-", "corneal asphericity Q = -e^2 (prolate: Q < 0; an oblate Q > 0 is not modelled)"),
+    Alias("eye.sclera_radius_mm", "eye.R_s", MM_PER_CM, "mm", "radius of the scleral sphere"),
 )}
 
 # Values that the accuracy presets give to keys left unset, chosen from the measurements of

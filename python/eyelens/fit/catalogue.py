@@ -27,7 +27,7 @@ import numpy as np
 from .. import geometry
 from ..errors import ParameterError
 from ..files import read_toml
-from ..scene import ALIASES, KEYS_BY_NAME, SEE_KEYS, Scene, _flatten, canonical, key_hint
+from ..scene import ALIASES, KEYS_BY_NAME, Scene, _flatten, canonical, key_hint
 from ..sweep import Case, Sweep, case_id, case_limit, check_case_count, solve_case
 from .rank import DEFAULT_WEIGHTS, parse_weights
 
@@ -74,7 +74,7 @@ def catalogue_from_dict(data: dict, source: str = "") -> Catalogue:
         for k in flat:
             if f"lens.{k}" not in KEYS_BY_NAME and f"lens.{k}" not in ALIASES:
                 raise ParameterError(f"catalogue lenses.{name}.{k}: not a lens key{key_hint(k, within='lens.')}; "
-                                     f"{SEE_KEYS} (lens.*)")
+                                     "the lens.* keys of `eyelens scene` are, without the prefix")
         try:  # aliases (base_curve_mm ...) as the keys they set, as in a scene
             keys = canonical({f"lens.{k}": v for k, v in flat.items()})
         except ParameterError as e:
