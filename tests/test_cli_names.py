@@ -106,7 +106,15 @@ def test_an_installed_package_finds_the_scenes_beside_it(tmp_path):
     p = _eyelens("scene", "--list", cwd=tmp_path / "work", path=site)
     assert p.returncode == 0 and str(site / "eyelens" / "scenes") in p.stdout.splitlines()[0], p
     p = _eyelens("scene", "--check", "paper/heterogeneous", cwd=tmp_path / "work", path=site)
-    assert p.returncode == 0 and p.stdout.strip() == "paper/heterogeneous: ok (scene)", p
+    assert p.returncode == 0 and p.stdout.strip() == "paper/heterogeneous (scene): ok", p
+
+
+def test_missing_shipped_scenes_are_one_line(tmp_path):
+    site = tmp_path / "site"
+    shutil.copytree(PACKAGE, site / "eyelens", ignore=shutil.ignore_patterns("__pycache__", "scenes"))
+    p = _eyelens("scene", "--list", cwd=tmp_path, path=site)
+    lines = p.stderr.strip().splitlines()
+    assert p.returncode == 4 and len(lines) == 1 and "scene files shipped with eyelens are missing" in lines[0], p
 
 
 # -- scene --check: the kind from the file, each checked by its own reader --------------------------
@@ -121,8 +129,8 @@ def test_check_reads_the_kind_of_each_file(tmp_path, capsys):
              _write(tmp_path, "c.toml", "[lenses.a]\nE = 0.3\n[lenses.b]\nbase_curve_mm = 8.8\n")]
     assert cli.main(["scene", "--check", *files]) == 0
     assert capsys.readouterr().out.splitlines() == [
-        f"{files[0]}: ok (scene)", f"{files[1]}: ok (sweep of 2 cases over lens.E)",
-        f"{files[2]}: ok (catalogue of 2 lenses)"]
+        f"{files[0]} (scene): ok", f"{files[1]} (sweep of 2 cases over lens.E): ok",
+        f"{files[2]} (catalogue of 2 lenses): ok"]
 
 
 @pytest.mark.parametrize("text, fragments", [

@@ -162,7 +162,7 @@ def cmd_scene(a):
     elif a.check:
         for path in a.check:
             what = scene_files.check(path)
-            print(f"{path}: ok ({what})")
+            print(f"{path} ({what}): ok")
     else:
         print(reference_markdown(), end="")
     return 0

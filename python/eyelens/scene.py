@@ -21,7 +21,7 @@ from pathlib import Path
 from typing import Any, Callable
 
 from . import geometry
-from .errors import ParameterError, check_number, check_range, plain, show
+from .errors import EyelensError, ParameterError, check_number, check_range, plain, show
 from .files import MAX_DEPTH, read_toml
 from .units import MM_PER_CM
 
@@ -477,4 +477,5 @@ def scenes_dir() -> Path:
     for d in (here / "scenes", here.parents[1] / "scenes"):
         if (d / "baseline.toml").is_file():
             return d
-    raise FileNotFoundError("eyelens scene files not found (expected scenes/ beside the package)")
+    raise EyelensError(f"the scene files shipped with eyelens are missing (no {here / 'scenes'} with "
+                       "baseline.toml in it); reinstall eyelens")
