@@ -3,11 +3,15 @@
 A scene is a set of dotted keys (``lens.E``, ``mesh.size`` ...) with documented units and
 defaults; the defaults are the paper's baseline (average eye, average lens, tau = 100 um,
 E_eye = 0.2 MPa, E_lens = 0.1 MPa, nu = 0.49, eps = 1e-6). Unknown keys, wrong types and
-out-of-range values raise :class:`~eyelens.errors.ParameterError` naming the key.
+out-of-range values raise :class:`~eyelens.errors.ParameterError` naming the key (an unknown key
+with the closest ones). :data:`ALIASES` spell some keys in clinical units (``lens.base_curve_mm``
+is ``lens.K`` in mm); they are converted here, and the scene holds the keys they set.
 
 >>> s = Scene({"lens": {"E": 0.4}})
 >>> s["lens.E"], s["eye.E"]
 (0.4, 0.2)
+>>> Scene({"lens": {"base_curve_mm": 8.4}})["lens.K"]
+0.84
 """
 from __future__ import annotations
 
@@ -277,7 +281,8 @@ def canonical(given: dict) -> dict:
         key = canonical_name(name)
         if key in out:
             raise ParameterError(f"{spelt[key]} and {name} are the same quantity ({key}); give one of them")
-        out[key], spelt[key] = ALIASES[name].to_key(plain(v)) if name in ALIASES else v, name
+        out[key] = ALIASES[name].to_key(plain(v)) if name in ALIASES else v
+        spelt[key] = name
     return out
 
 
