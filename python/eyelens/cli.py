@@ -169,10 +169,8 @@ def cmd_scene(a):
 
 
 def cmd_sweep(a):
-    from . import sweep as sw
+    from . import scene_files, sweep as sw
     from .plots.sweep import plot_sweep
-
-    from . import scene_files
 
     target = Path(a.sweep)
     if target.is_dir():  # an existing output folder: draw it
