@@ -51,9 +51,11 @@ def test_python_dash_m_eyelens_is_the_command(tmp_path):
 
 
 def test_run_and_sweep_take_shipped_names_from_any_folder(tmp_path):
-    p = _eyelens("run", "baseline", *RIGID, "--out", "o", cwd=tmp_path)
+    p = _eyelens("run", "baseline", *RIGID, "--set", "lens.base_curve_mm=8.4", "--out", "o", cwd=tmp_path)
     assert p.returncode == 0, p.stderr
-    assert json.loads((tmp_path / "o" / "summary.json").read_text())["scene"]["accuracy"] == "fast"
+    scene = json.loads((tmp_path / "o" / "summary.json").read_text())["scene"]
+    assert scene["accuracy"] == "fast" and scene["lens"]["K"] == 0.84  # the key an alias sets is recorded
+    assert "base_curve_mm" not in json.dumps(scene)
     p = _eyelens("sweep", "sweeps/rigid_E_lens.toml", "--workers", "0", cwd=tmp_path)  # .toml optional
     assert p.returncode == 0, p.stderr
     assert (tmp_path / "out" / "sweeps" / "rigid_E_lens" / "table.csv").is_file()

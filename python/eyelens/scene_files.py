@@ -6,6 +6,7 @@ their location) are reached by their name relative to that folder, ``.toml`` opt
 """
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 from .errors import ParameterError, show
@@ -49,7 +50,7 @@ def find(name, kind: str | None = None) -> Path:
     """``name`` as a path if it exists (or is no name: an empty string), else the shipped file
     of that name; an unknown name lists the shipped files (of ``kind``, if given) in one line."""
     p, name = Path(name), str(name)
-    if p.exists() or not name.strip():
+    if os.path.lexists(p) or not name.strip():  # a link, even a broken one, is a path (read_toml names it)
         return p
     found = shipped().get(name.removesuffix(".toml"))
     if found is None:
