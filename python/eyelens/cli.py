@@ -247,13 +247,12 @@ def build_parser() -> argparse.ArgumentParser:
     _overwrite_args(g)
     g.set_defaults(func=cmd_geometry)
 
-    pp = sub.add_parser("paper", help="reproduce every scenario of the paper and compare with its statements",
+    pp = sub.add_parser("paper", formatter_class=_PaperHelp,
+                        help="reproduce every scenario of the paper and compare with its statements",
                         description="Run the paper's scenarios, write their figures (PNG) and comparison.md / "
                                     "comparison.csv: one row per quantitative statement of the paper.")
     pp.add_argument("--out", default="out/paper", help="output folder (default: %(default)s)")
-    from .paper import SCENARIOS
-
-    pp.add_argument("--only", nargs="+", metavar="NAME", help=f"run only these scenarios: {', '.join(SCENARIOS)}")
+    pp.add_argument("--only", nargs="+", metavar="NAME", help="run only these scenarios (see _PaperHelp)")
     pp.add_argument("--workers", type=int, default=2, help="parallel processes (default: %(default)s)")
     _overwrite_args(pp)
     pp.set_defaults(func=cmd_paper)
@@ -296,6 +295,19 @@ def build_parser() -> argparse.ArgumentParser:
                    "catalogues: the kind is read from the file)")
     s.set_defaults(func=cmd_scene)
     return p
+
+
+class _PaperHelp(argparse.HelpFormatter):
+    """Names the scenarios in --only's help when the help is printed: importing eyelens.paper
+    (its process pool, post-processing and folders) took 30-160 ms on 2 shared cores, which every
+    other command would pay at parse time."""
+
+    def _get_help_string(self, action):
+        if action.dest != "only":
+            return super()._get_help_string(action)
+        from .paper import SCENARIOS
+
+        return f"run only these scenarios: {', '.join(SCENARIOS)}"
 
 
 class _Version(argparse.Action):
