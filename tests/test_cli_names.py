@@ -161,6 +161,13 @@ def test_paper_only_lists_its_names_in_help_and_error(capsys):
     assert capsys.readouterr().err.strip() == f"eyelens: error: --only shape: allowed scenarios are {', '.join(SCENARIOS)}"
 
 
+def test_parsing_does_not_import_the_paper_module(tmp_path):
+    code = "import sys, eyelens.cli as c; c.build_parser().parse_args(['scene']); print('eyelens.paper' in sys.modules)"
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=tmp_path, timeout=60,
+                       env={**os.environ, "PYTHONPATH": str(PACKAGE.parent)})
+    assert p.stdout.strip() == "False", p
+
+
 def test_errors_point_to_eyelens_scene_not_to_a_docs_file():
     """A pip user has no docs/ folder: the key errors name the command that prints the reference."""
     from eyelens.fit import catalogue_from_dict
