@@ -61,6 +61,13 @@ def test_run_and_sweep_take_shipped_names_from_any_folder(tmp_path):
     assert (tmp_path / "out" / "sweeps" / "rigid_E_lens" / "table.csv").is_file()
 
 
+def test_fit_takes_a_shipped_eye_scene_and_catalogue_by_name(tmp_path):
+    p = _eyelens("fit", "--eye", "paper/heterogeneous", "--lenses", "catalogues/paper_and_custom", "--set",
+                 "eye.model=rigid", "--set", "eye.E=0.2", "--workers", "0", "--out", "f", cwd=tmp_path)
+    assert p.returncode == 0, p.stderr
+    assert json.loads((tmp_path / "f" / "sweep.json").read_text())["base"]["eye"]["limbus"] == "paper"  # that scene's
+
+
 def test_a_path_that_exists_wins_over_a_name(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     assert cli.load_scene("baseline", [])["lens.E"] == 0.1  # the shipped one

@@ -205,7 +205,10 @@ def cmd_fit(a):
 
     lenses = scene_files.find(a.lenses, "catalogue")  # a shipped name (catalogues/...) if no such file
     catalogue = fit.catalogue_from_dict(scene_files.read(lenses, "catalogue"), source=str(lenses))
-    plan = fit.plan_fit(a.eye, catalogue, weights=a.weights, overrides=parse_set(a.set), max_cases=a.max_cases)
+    from .geometry import EYE_PRESETS
+
+    eye = a.eye if a.eye in EYE_PRESETS else str(scene_files.shipped_path(a.eye) or a.eye)  # or a shipped scene
+    plan = fit.plan_fit(eye, catalogue, weights=a.weights, overrides=parse_set(a.set), max_cases=a.max_cases)
     fit.check_out(a.out, plan, a.extend, a.restart)  # before the banner and a Dask cluster
     print(f"eyelens fit: {a.lenses} on eye {a.eye} -> {a.out}", file=sys.stderr)
     with sw.executor_for(a.dask, a.workers) as ex:
@@ -275,7 +278,8 @@ def build_parser() -> argparse.ArgumentParser:
     f = sub.add_parser("fit", help="rank a catalogue of lenses on one eye and write a report",
                        description="Run each lens of a catalogue (docs/sweeps.md) on the eye as a sweep and "
                                    "write report.md, ranking.csv and figures. Exit status 4 if a lens failed.")
-    f.add_argument("--eye", required=True, help="eye preset (flat_cornea, average, steep_cornea, flat_sclera) or scene file")
+    f.add_argument("--eye", required=True, help="eye preset (flat_cornea, average, steep_cornea, flat_sclera), "
+                   "scene file or the name of a shipped scene (paper/heterogeneous)")
     f.add_argument("--lenses", required=True, metavar="CATALOGUE.toml", help="lens catalogue file, or the "
                    "name of a shipped one (catalogues/paper_and_custom)")
     f.add_argument("--out", default="out/fit", help="output folder (default: %(default)s)")

@@ -49,15 +49,21 @@ def read(path, kind: str) -> dict:
 def find(name, kind: str | None = None) -> Path:
     """``name`` as a path if it exists (or is no name: an empty string), else the shipped file
     of that name; an unknown name lists the shipped files (of ``kind``, if given) in one line."""
-    p, name = Path(name), str(name)
-    if os.path.lexists(p) or not name.strip():  # a link, even a broken one, is a path (read_toml names it)
-        return p
-    found = shipped().get(name.removesuffix(".toml"))
-    if found is None:
-        names = [n for n, (k, _) in listing().items() if kind in (None, k)]
-        raise ParameterError(f"{_WHAT.get(kind, 'file')} {show(name)} does not exist, nor is it the name of a "
-                             f"shipped {kind or 'file'}: {', '.join(names)} (`eyelens scene --list`)")
-    return found
+    found = shipped_path(name)
+    if found is not None or os.path.lexists(name) or not str(name).strip():
+        return found or Path(name)
+    names = [n for n, (k, _) in listing().items() if kind in (None, k)]
+    raise ParameterError(f"{_WHAT.get(kind, 'file')} {show(str(name))} does not exist, nor is it the name of a "
+                         f"shipped {kind or 'file'}: {', '.join(names)} (`eyelens scene --list`)")
+
+
+def shipped_path(name) -> Path | None:
+    """The shipped file called ``name`` (``.toml`` optional), unless a path ``name`` exists (a
+    link, even a broken one, counts: read_toml names its problem)."""
+    name = str(name)
+    if os.path.lexists(name) or not name.strip():
+        return None
+    return shipped().get(name.removesuffix(".toml"))
 
 
 def shipped() -> dict[str, Path]:
