@@ -125,10 +125,12 @@ def test_no_import_cycles():
 
 
 def test_the_pyproject_version_is_the_package_version():
-    """pyproject.toml states the version statically; eyelens/_version.py owns it for the code."""
+    """The version comes from the git tag at build time; without one, pyproject.toml's fallback
+    and eyelens/_version.py's (what the source tree reports) are the same."""
     import tomllib
 
-    from eyelens._version import __version__
+    from eyelens._version import FALLBACK
 
     pyproject = tomllib.loads((PACKAGE.parents[1] / "pyproject.toml").read_text())
-    assert pyproject["project"]["version"] == __version__
+    assert "version" in pyproject["project"]["dynamic"]
+    assert pyproject["tool"]["setuptools_scm"]["fallback_version"] == FALLBACK
