@@ -79,4 +79,4 @@ dev: venv
 # Only what the targets above create (out/ may hold the user's own results beside the demo's).
 clean:
 	rm -rf build/wheel build/ctest build/asan build/dev out/geometry out/baseline $(VENV)
-	-rmdir build out 2>/dev/null
+	rmdir build out 2>/dev/null || true

@@ -97,9 +97,9 @@ def run_child(label: str, args: list[str]) -> dict:
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--sizes", type=float, nargs="+", default=[0.0026, 0.00082, 0.0004],
+    ap.add_argument("--sizes", type=float, nargs="+", default=[0.0026, 0.0008, 0.00043],
                     help="mesh.size [cm] (≈ 21k, 89k, 217k dofs)")
-    ap.add_argument("--solve-sizes", type=float, nargs="*", default=[0.0026, 0.00082],
+    ap.add_argument("--solve-sizes", type=float, nargs="*", default=[0.0026, 0.0008],
                     help="mesh.size of the whole cold solves")
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--factorizations", type=int, default=3)
