@@ -42,7 +42,7 @@ venv: deps $(VENV)/.stamp-venv
 $(VENV)/.stamp-install: $(VENV)/.stamp-venv $(SOURCES)
 	@echo "building the C++ core (≈ 3 min on 2 cores the first time, seconds after a small change)…"
 	$(PIP) install -v --no-build-isolation -Cbuild-dir=build/wheel . 2>&1 \
-	  | grep -v -E '^ *(Requirement already satisfied|Using cached|Link requires|Skipping link|Found link)'
+	  | grep --line-buffered -v -E '^ *(Requirement already satisfied|Using cached|Link requires|Skipping link|Found link)'
 	$(PY) -c "import eyelens._core"
 	touch $@
 
