@@ -62,6 +62,32 @@ def test_the_version_is_the_builds_else_the_fallback_pyproject_names(monkeypatch
     assert _load_version_module(monkeypatch, "0.2.dev7") == "0.2.dev7"
 
 
+@pytest.mark.skipif(shutil.which("git") is None, reason="no git")
+def test_the_build_version_is_the_last_tag_else_the_fallback(tmp_path):
+    pytest.importorskip("setuptools_scm")  # the build backend's (make installs it into .venv)
+    shutil.copy(ROOT / "pyproject.toml", tmp_path / "pyproject.toml")
+    env = {**os.environ, "GIT_AUTHOR_NAME": "t", "GIT_AUTHOR_EMAIL": "t@t", "GIT_COMMITTER_NAME": "t",
+           "GIT_COMMITTER_EMAIL": "t@t"}
+    env = {k: v for k, v in env.items() if not k.startswith(("SETUPTOOLS_SCM", "VCS_VERSIONING"))}
+
+    def run(*cmd):
+        return subprocess.run(cmd, cwd=tmp_path, env=env, check=True, capture_output=True, text=True).stdout.strip()
+
+    def version():
+        return run(sys.executable, "-m", "setuptools_scm").splitlines()[-1]
+
+    assert version() == _version.FALLBACK  # no git at all (an unpacked archive)
+    run("git", "init", "-q")
+    run("git", "add", "pyproject.toml")
+    run("git", "commit", "-q", "-m", "one")
+    assert version() == _version.FALLBACK  # no tag
+    run("git", "tag", "v9.8.7")
+    (tmp_path / "x").write_text("")
+    run("git", "add", "x")
+    run("git", "commit", "-q", "-m", "two")
+    assert version() == "9.8.7"  # a commit after the tag keeps its version (SOLVER_REVISION tells fixes)
+
+
 def test_an_installed_eyelens_reports_its_metadata_version():
     from importlib import metadata
 
