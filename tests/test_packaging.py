@@ -173,6 +173,19 @@ def test_a_second_make_demo_does_not_rerun_pip_until_a_source_changes(tmp_path):
     assert "-Cbuild-dir=build/wheel ." in out and ".[test]" not in out  # the runtime set only
 
 
+@pytest.mark.skipif(shutil.which("make") is None, reason="no make")
+def test_make_clean_removes_only_what_make_created(tmp_path):
+    shutil.copy(ROOT / "Makefile", tmp_path / "Makefile")
+    made = ["build/wheel", "build/asan", "build/dev", "out/geometry", "out/baseline", ".venv"]
+    mine = ["build/cp311-cp311-linux_x86_64", "out/steep"]  # a plain `pip install .`, an `eyelens run --out`
+    for d in made + mine:
+        (tmp_path / d).mkdir(parents=True)
+        (tmp_path / d / "f").write_text("")
+    subprocess.run(["make", "clean"], cwd=tmp_path, check=True, capture_output=True)
+    assert [d for d in made if (tmp_path / d).exists()] == []
+    assert all((tmp_path / d / "f").exists() for d in mine)
+
+
 # -- one BLAS thread per worker -----------------------------------------------------------------
 def _openblas_threads(info) -> list[int]:
     return [d["num_threads"] for d in info if d["internal_api"] == "openblas" and "numpy" not in d["filepath"]]
