@@ -55,7 +55,10 @@ def test_ex04(tmp_path, capsys):
     run, rows = mod.main(tmp_path / "sweep", workers=0)
     assert [r["status"] for r in rows] == ["ok"] * 5
     assert rows[0]["p0"] == pytest.approx(3.026645e-05, rel=REL)
-    assert rows[-1]["p0"] == pytest.approx(2.312096e-03, rel=REL)
+    # E_lens = 10 MPa (E = 50): the stiff coupling amplifies round-off, and the BLAS CHOLMOD loads
+    # (reference or OpenBLAS, 1 or 2 threads) moves p0 by up to 9.4e-6 (bench/results/blas.md);
+    # 2e-5 covers that twice and stays below the balanced preset's own p error (4e-5).
+    assert rows[-1]["p0"] == pytest.approx(2.312096e-03, rel=2e-5)
     again, _ = mod.main(tmp_path / "sweep", workers=0)  # resumed: nothing recomputed
     assert again.computed == 0
     assert "p(0) increases with lens.E: True" in capsys.readouterr().out
