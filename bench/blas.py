@@ -48,7 +48,7 @@ def _openblas_threads() -> int | None:
     from threadpoolctl import threadpool_info
 
     n = [d["num_threads"] for d in threadpool_info() if d["internal_api"] == "openblas"
-         and "numpy" not in d["filepath"]]
+         and ".libs/" not in d["filepath"]]  # not numpy's own (numpy.libs/)
     return n[0] if n else None
 
 

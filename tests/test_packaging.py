@@ -188,7 +188,8 @@ def test_make_clean_removes_only_what_make_created(tmp_path):
 
 # -- one BLAS thread per worker -----------------------------------------------------------------
 def _openblas_threads(info) -> list[int]:
-    return [d["num_threads"] for d in info if d["internal_api"] == "openblas" and "numpy" not in d["filepath"]]
+    """Threads of the system's OpenBLAS, CHOLMOD's (not one bundled in a numpy or scipy wheel)."""
+    return [d["num_threads"] for d in info if d["internal_api"] == "openblas" and ".libs/" not in d["filepath"]]
 
 
 def test_a_worker_process_uses_one_blas_thread():
