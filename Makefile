@@ -6,8 +6,9 @@ PIP    := $(PY) -m pip
 JOBS   ?= $(shell nproc 2>/dev/null || echo 2)
 export CMAKE_BUILD_PARALLEL_LEVEL := $(JOBS)
 export MPLBACKEND := Agg
+# pipefail: a failing pip is not hidden by the filter on its output.
 SHELL := /bin/bash
-.SHELLFLAGS := -o pipefail -c   # a failing pip is not hidden by the filter on its output
+.SHELLFLAGS := -o pipefail -c
 
 # What the installed package is built from: a change to any of these rebuilds it (incrementally).
 SOURCES := CMakeLists.txt pyproject.toml $(shell find cpp python scenes -type f \
@@ -29,18 +30,19 @@ deps:
 	./scripts/install-deps.sh
 
 # The build backend only: the runtime dependencies come with the package (pyproject.toml).
-$(VENV)/.stamp-venv:
+# (Named for its contents: a venv made before setuptools-scm was a build requirement gets it.)
+$(VENV)/.stamp-build-deps:
 	$(PYTHON) -m venv $(VENV)
 	$(PIP) install -q --upgrade pip
 	$(PIP) install -q "scikit-build-core>=0.10" "pybind11>=2.12" "setuptools-scm>=8"
 	touch $@
 
-venv: deps $(VENV)/.stamp-venv
+venv: deps $(VENV)/.stamp-build-deps
 
 # No build isolation: the venv already has the build backend, and the fixed build dir keeps
 # repeated runs incremental. -v shows the build's own progress lines.
-$(VENV)/.stamp-install: $(VENV)/.stamp-venv $(SOURCES)
-	@echo "building the C++ core (≈ 3 min on 2 cores the first time, seconds after a small change)…"
+$(VENV)/.stamp-install: $(VENV)/.stamp-build-deps $(SOURCES)
+	@echo "building the C++ core (≈ 3 min on 2 cores the first time, under a minute after a small change)…"
 	$(PIP) install -v --no-build-isolation -Cbuild-dir=build/wheel . 2>&1 \
 	  | grep --line-buffered -v -E '^ *(Requirement already satisfied|Using cached|Link requires|Skipping link|Found link)'
 	$(PY) -c "import eyelens._core"
@@ -48,7 +50,7 @@ $(VENV)/.stamp-install: $(VENV)/.stamp-venv $(SOURCES)
 
 install: venv $(VENV)/.stamp-install
 
-$(VENV)/.stamp-test: $(VENV)/.stamp-venv pyproject.toml
+$(VENV)/.stamp-test: $(VENV)/.stamp-build-deps pyproject.toml
 	$(PIP) install -q $(TEST_DEPS)
 	touch $@
 

@@ -158,7 +158,7 @@ def test_a_second_make_demo_does_not_rerun_pip_until_a_source_changes(tmp_path):
     (tmp_path / "python" / "eyelens" / "_core.so").write_text("")  # a dev build's module is not a source
     venv = tmp_path / ".venv"
     venv.mkdir()
-    for stamp in (".stamp-venv", ".stamp-install"):
+    for stamp in (".stamp-build-deps", ".stamp-install"):
         (venv / stamp).write_text("")
     os.utime(venv / ".stamp-install", (2e9, 2e9))  # newer than every source
     os.utime(tmp_path / "python" / "eyelens" / "_core.so", (3e9, 3e9))
