@@ -14,11 +14,17 @@ neither selects a GUI backend nor touches pyplot's global state.
 from pathlib import Path
 
 
-def save(fig, path, dpi: int = 120) -> Path:
-    """Lay out and write ``fig`` (a ``matplotlib.figure.Figure``) to ``path``; return the path."""
+def save(fig, path, dpi: int = 120, layout: bool = True, fast: bool = False) -> Path:
+    """Lay out and write ``fig`` (a ``matplotlib.figure.Figure``) to ``path`` with its own Agg
+    canvas; return the path. ``layout=False``: the figure placed its axes itself (tight layout
+    measures every label, which costs more than the drawing). ``fast``: zlib level 1 instead
+    of 6, half the encoding time of a megapixel PNG for a file ~25 % larger."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    if fig.get_layout_engine() is None:  # figures built with a layout engine keep theirs
+    FigureCanvasAgg(fig)  # the figure's own canvas: pyplot and the user's backend stay untouched
+    if layout and fig.get_layout_engine() is None:  # figures built with a layout engine keep theirs
         fig.tight_layout()
-    fig.savefig(path, dpi=dpi)
+    fig.savefig(path, dpi=dpi, pil_kwargs={"compress_level": 1} if fast else None)
     return path

@@ -1,0 +1,162 @@
+"""Time of the figures of one `eyelens run`: before (a git revision's plots) and now, interleaved.
+
+Run:  PYTHONPATH=python python bench/figure_speed.py [--before REF] [--repeat 7] [--accuracy balanced]
+
+The scene (the baseline at ``--accuracy``) is solved and saved once; then each repetition starts
+one fresh process per version, in turn (before, now, before, now, ...), so both see the same
+machine load. A process loads the result, imports matplotlib and the figure module (timed
+apart: `eyelens run` pays it once), and times each figure twice: "cold" is the first drawing
+in the process (fonts and caches loaded then), as `eyelens run` meets it; "warm" the second.
+"before" is the revision's ``plots/__init__.py`` and ``plots/results.py`` copied into a
+temporary package. Prints a Markdown table of min and median over the repetitions, then (with
+``--profile``) where the time of the "before" figures goes, by matplotlib stage.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import textwrap
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+CHILD = textwrap.dedent("""
+    import json, sys, time
+    t0 = time.perf_counter()
+    import matplotlib
+    from eyelens.result import Result
+    mod = __import__(sys.argv[2], fromlist=["x"])
+    t_import = time.perf_counter() - t0
+    r = Result.load(sys.argv[1])
+    out, names = {"import": t_import}, sys.argv[4].split(",")
+    for phase in ("cold", "warm"):
+        raster = None
+        if hasattr(mod, "Raster"):  # now: the mesh located once, shared by the figures
+            t = time.perf_counter()
+            raster = mod.Raster.of(r.fields)
+            out[f"{phase} raster"] = time.perf_counter() - t
+        for name in names:
+            if name == "deformed":
+                from eyelens.plots.deformed import deformed_figure as fn
+            else:
+                fn = getattr(mod, name + "_figure")
+            t = time.perf_counter()
+            if raster is not None and name != "deformed":
+                fn(r, f"{sys.argv[3]}/{name}.png", raster)
+            else:
+                fn(r, f"{sys.argv[3]}/{name}.png")
+            out[f"{phase} {name}"] = time.perf_counter() - t
+    print(json.dumps(out))
+""")
+
+
+def before_package(ref: str, tmp: Path) -> str:
+    """The plots of revision ``ref`` (its __init__ and results modules) as package ``before_plots``."""
+    pkg = tmp / "before_plots"
+    pkg.mkdir()
+    for name in ("__init__.py", "results.py"):
+        src = subprocess.run(["git", "-C", str(ROOT), "show", f"{ref}:python/eyelens/plots/{name}"],
+                             check=True, capture_output=True, text=True).stdout
+        (pkg / name).write_text(src)
+    return "before_plots.results"
+
+
+def run_child(folder, module, out, names, pythonpath) -> dict:
+    env = {**os.environ, "PYTHONPATH": pythonpath, "MPLBACKEND": "Agg"}
+    p = subprocess.run([sys.executable, "-c", CHILD, str(folder), module, str(out), ",".join(names)],
+                       check=True, capture_output=True, text=True, env=env)
+    return json.loads(p.stdout.splitlines()[-1])
+
+
+def table(rows: dict[str, list[dict]]) -> str:
+    keys = []
+    for runs in rows.values():
+        for k in runs[0]:
+            if k not in keys:
+                keys.append(k)
+    lines = ["| step | " + " | ".join(f"{v} min | {v} median" for v in rows) + " |",
+             "|---|" + "---:|---:|" * len(rows)]
+    for k in keys:
+        cells = []
+        for runs in rows.values():
+            xs = [r[k] for r in runs if k in r]
+            cells += [f"{min(xs):.3f}", f"{statistics.median(xs):.3f}"] if xs else ["", ""]
+        lines.append(f"| {k} | " + " | ".join(cells) + " |")
+    for phase in ("cold", "warm"):
+        sums = {v: [sum(r.get(f"{phase} {n}", 0.0) for n in ("raster", "standard", "stresses")) for r in runs]
+                for v, runs in rows.items()}
+        lines.append(f"| **{phase} standard + stresses** | " + " | ".join(
+            f"**{min(s):.3f}** | **{statistics.median(s):.3f}**" for s in sums.values()) + " |")
+    return "\n".join(lines)
+
+
+STAGES = (("tight_layout", "tight_layout"), ("tricontourf", "tricontourf"), ("tricontour (zero lines)", "tricontour"),
+          ("pcolormesh (strip)", "pcolormesh"), ("colorbar", "colorbar"), ("savefig: draw", "draw"),
+          ("savefig: PNG encoding", "encode"))
+
+
+def profile_before(folder, module, out, pythonpath) -> str:
+    """Cumulative time of matplotlib's stages in one warm drawing of the "before" figures."""
+    code = textwrap.dedent(f"""
+        import cProfile, pstats, io, json, sys
+        from eyelens.result import Result
+        mod = __import__({module!r}, fromlist=["x"])
+        r = Result.load({str(folder)!r})
+        mod.standard_figure(r, {str(out)!r} + "/s.png"); mod.stresses_figure(r, {str(out)!r} + "/t.png")
+        pr = cProfile.Profile(); pr.enable()
+        mod.standard_figure(r, {str(out)!r} + "/s.png"); mod.stresses_figure(r, {str(out)!r} + "/t.png")
+        pr.disable()
+        st = pstats.Stats(pr).stats
+        tot = max(v[3] for v in st.values())
+        res = {{"total": tot}}
+        for label, fn in {STAGES!r}:
+            res[label] = sum(v[3] for (f, l, n), v in st.items() if n == fn and ("matplotlib" in f or fn == "encode"))
+        print(json.dumps(res))
+    """)
+    env = {**os.environ, "PYTHONPATH": pythonpath, "MPLBACKEND": "Agg"}
+    p = subprocess.run([sys.executable, "-c", code], check=True, capture_output=True, text=True, env=env)
+    res = json.loads(p.stdout.splitlines()[-1])
+    tot = res.pop("total")
+    lines = [f"Profile of one warm drawing of the before figures (cProfile, which roughly doubles the "
+             f"times; total {tot:.2f} s; stages overlap: draw includes the contour and text drawing):", "",
+             "| stage | cumulative [s] | share |", "|---|---:|---:|"]
+    lines += [f"| {k} | {v:.3f} | {v / tot:.0%} |" for k, v in res.items()]
+    return "\n".join(lines)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--before", default="80b6adb", help="git revision of the figures to compare with")
+    ap.add_argument("--repeat", type=int, default=7)
+    ap.add_argument("--accuracy", default="balanced")
+    ap.add_argument("--profile", action="store_true", help="also profile the before figures by stage")
+    a = ap.parse_args()
+    import eyelens
+
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        folder = eyelens.solve({"accuracy": a.accuracy, "output": {"figures": False}}).save(tmp / "result")
+        old = before_package(a.before, tmp)
+        pythonpath = os.pathsep.join([str(tmp), str(ROOT / "python")])
+        (tmp / "b").mkdir()
+        (tmp / "n").mkdir()
+        rows = {"before": [], "now": []}
+        for _ in range(a.repeat):
+            rows["before"].append(run_child(folder, old, tmp / "b", ["standard", "stresses"], pythonpath))
+            rows["now"].append(run_child(folder, "eyelens.plots.results", tmp / "n",
+                                         ["standard", "stresses", "deformed"], pythonpath))
+        print(f"{a.accuracy} baseline, {a.repeat} interleaved repetitions, one fresh process each; "
+              f"times in s (before = {a.before})\n")
+        print(table(rows))
+        if a.profile:
+            print()
+            print(profile_before(folder, old, tmp / "b", pythonpath))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,101 @@
+"""What the figures of a result share: the stress unit, colour bars, panel letters, the scene caption.
+
+Layouts are fixed fractions of the figure, not computed by a layout engine: tight or
+constrained layout measures every tick label and cost more than all the drawing together.
+"""
+from __future__ import annotations
+
+import numpy as np
+from matplotlib.ticker import MaxNLocator
+
+from .. import units
+
+
+# rc settings to build the axes under (matplotlib.rc_context: local, the user's rc stays): a
+# title at a fixed height is not moved above the tick labels, which costs a measurement per axes
+FIXED = {"axes.titley": 1.0}
+
+
+def stress_unit(values_mpa) -> tuple[str, float]:
+    """(unit, factor from MPa) for stresses and pressures: Pa, or kPa from 1000 Pa on, so tick
+    labels keep at most 3 digits."""
+    peak = units.pa(float(np.nanmax(np.abs(values_mpa)))) if np.size(values_mpa) else 0.0
+    return ("kPa", units.PA_PER_MPA / 1e3) if peak >= 1e3 else ("Pa", units.PA_PER_MPA)
+
+
+def symmetric_limit(values) -> float:
+    """max |values|, or 1 for a field that is zero everywhere (a colour range must not be empty)."""
+    lim = float(np.nanmax(np.abs(values))) if np.size(values) else 0.0
+    return lim if lim > 0 and np.isfinite(lim) else 1.0
+
+
+def colorbar(ax, mappable, label):
+    """A colour bar in a slim axes right of ``ax`` that takes no room from it."""
+    cax = ax.inset_axes((1.03, 0.0, 0.045, 1.0))
+    cb = ax.figure.colorbar(mappable, cax=cax)
+    cb.locator = MaxNLocator(4)
+    cb.update_ticks()
+    cb.set_label(label)
+    return cb
+
+
+def scene_of(result):
+    """The :class:`~eyelens.scene.Scene` a result ran (its resolved keys, so its shapes)."""
+    from ..scene import Scene
+
+    return Scene(result.scene)
+
+
+def fix_positions(fig, ticks: int = 4):
+    """Place every axis label at a fixed distance from its axes and thin the ticks, before drawing.
+
+    Matplotlib otherwise measures the tick labels of every axes to place its axis labels, and
+    (unless the axes were made under :data:`FIXED`) its title: ~40 % of the drawing time of a
+    9-axes figure. Fixed distances suit the fixed layouts here.
+    """
+    w_in, h_in = fig.get_size_inches()
+    for ax in fig.axes:
+        ax.apply_aspect()  # an equal-aspect axes shrinks its box now, not at drawing time
+        box = ax.get_position()
+        gap_x, gap_y = 0.36 / (box.height * h_in), 0.62 / (box.width * w_in)  # inches, as axes fractions
+        for axis, (x, y) in ((ax.xaxis, (0.5, -gap_x)), (ax.yaxis, (-gap_y, 0.5))):
+            if axis.get_scale() == "linear":
+                axis.set_major_locator(MaxNLocator(ticks))
+            if axis.label.get_text():
+                axis.set_label_coords(x, y)
+
+
+def panel_label(ax, letter):
+    ax.text(-0.16, 1.03, letter, transform=ax.transAxes, fontsize=13, fontweight="bold")
+
+
+def _modulus(v) -> str:
+    return v if isinstance(v, str) else f"{v:g} MPa"
+
+
+def thickness_text(thickness: dict) -> str:
+    prof = thickness.get("profile", "constant")
+    if prof == "constant":
+        return f"τ = {thickness['tau']:g} µm"
+    return "τ(r): the paper's varying profile" if prof == "paper" else "τ(r) tabulated"
+
+
+def scene_caption(scene: dict, summary: dict | None = None) -> str:
+    """One line naming the scene of a result (its resolved nested dict): shapes, moduli, thickness."""
+    e, L = scene.get("eye", {}), scene.get("lens", {})
+    eye_E, lens_E = e.get("E"), L.get("E")
+    if e.get("model") == "rigid":
+        ratio = "rigid eye"
+    elif isinstance(eye_E, (int, float)) and isinstance(lens_E, (int, float)):
+        ratio = f"E_lens/E_eye = {lens_E / eye_E:.3g}"
+    else:
+        ratio = "heterogeneous eye"
+    # a shape key given on top of a preset changes the shape: name it
+    eye_over = "".join(f", {k} {e[k]:g}" for k in ("K_c", "e2", "R_s") if k in e)
+    lens_over = "".join(f", {k} {L[k]:g} cm" for k in ("K", "z_lens") if k in L)
+    parts = [f"eye {e.get('shape', '?')}{eye_over} (E_eye {_modulus(eye_E)}, ν {e.get('nu', '?')})",
+             f"lens {L.get('shape', '?')}{lens_over} (E_lens {_modulus(lens_E)}, R_lens {L.get('R_lens', '?')} cm)",
+             ratio, thickness_text(L.get("thickness", {}))]
+    if summary and summary.get("n_vertices"):
+        parts.append(f"{summary['n_vertices']:,} vertices")
+    return "   ·   ".join(parts)
