@@ -117,17 +117,26 @@ def _save_run(result, a, extras) -> Path:
 
 def cmd_geometry(a):
     from . import folders
+    from .modulus import HeterogeneousModulus
     from .pipeline import mesh_for
     from .plots import geometry as g
 
     scene = load_scene(a.scene, a.set)
-    eye = scene.geometry.eye
+    geo = scene.geometry  # the scene's own eye, lens and thickness, as `eyelens run` solves them
     with folders.staged(a.out, "geometry", overwrite=a.overwrite) as out:
         mesh = mesh_for(scene)  # every mesh key, as `eyelens run` meshes
-        paths = [g.eye_geometry_figure(out / "eye_geometry.png"), g.thickness_figure(out / "thickness.png"),
+        paths = [g.eye_geometry_figure(out / "eye_geometry.png", eyes={scene["eye.shape"]: geo.eye},
+                                       lenses={scene["lens.shape"]: geo.lens}, base_eye=geo.eye,
+                                       thickness=geo.thickness),
+                 g.thickness_figure(out / "thickness.png", geo.thickness, geo.lens.R_lens, constant_um=None,
+                                    limbus=(geo.eye.r_cornea, geo.eye.r_sclera)),
                  g.mesh_figure(mesh, out / "mesh.png")]
-        if eye.R_s == eye.R_eye:  # the heterogeneous field is defined on these eyes only
-            paths.append(g.modulus_figure(eye, out / "modulus.png"))
+        if geo.eye.R_s == geo.eye.R_eye:  # the heterogeneous field is defined on these eyes only
+            field = HeterogeneousModulus(geo.eye, E_cornea=scene["eye.heterogeneous.E_cornea"],
+                                         E_sclera_ratio=scene["eye.heterogeneous.sclera_ratio"],
+                                         E_cent=scene["eye.heterogeneous.E_cent"])
+            note = "" if scene.heterogeneous else f"(with eye.E = \"heterogeneous\"; this scene's eye has E = {scene['eye.E']:g} MPa)"
+            paths.append(g.modulus_figure(geo.eye, out / "modulus.png", modulus=field, note=note))
     print(f"mesh: {mesh.n_vertices} vertices, {mesh.n_nodes} nodes, max edge {mesh.max_edge_length:.4f} cm")
     print("wrote " + ", ".join(str(Path(a.out) / p.name) for p in paths))
     return 0

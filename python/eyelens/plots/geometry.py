@@ -26,54 +26,69 @@ def _save(fig: Figure, path) -> Path:
     return save(fig, path, dpi=150)
 
 
-def eye_geometry_figure(path, eyes=None, lenses=None, base_eye=None, shift=0.1,
-                        tau_um: float = 100.0) -> Path:
-    """The paper's Figure "eye_geometry".
+def eye_geometry_plot(eyes=None, lenses=None, base_eye=None, thickness: Thickness | None = None) -> Figure:
+    """The figure of :func:`eye_geometry_figure`, not yet saved (its artists carry labels)."""
+    eyes = eyes or {n: eye(n) for n in EYE_PRESETS}
+    lenses = lenses or {n: lens(n) for n in LENS_PRESETS}
+    base_eye = base_eye or next(iter(eyes.values()))
+    thickness = thickness or Thickness.constant(100.0)
+    fig = Figure(figsize=(15, 4.8), layout="constrained")
+    ax_a, ax_b, ax_c = fig.subplots(1, 3, width_ratios=(1.0, 1.0, 1.1))
+    for name, e in eyes.items():
+        r = _surface_r(e)
+        line, = ax_a.plot(r, e.h(r), lw=1.4, label=f"eye {_EYE_LABELS.get(name, name)}")
+        rl = np.array([e.r_cornea, e.r_sclera])
+        ax_a.plot(rl, e.h(rl), "o", ms=4, mfc="white", color=line.get_color())
+    ax_a.set(xlabel="r [cm]", ylabel="z [cm]", aspect="equal")
+    ax_a.set_title("A  ocular surfaces z = h(r), true position (o: limbus bounds)", loc="left", fontsize=10)
+    ax_a.legend(fontsize=8, loc="lower left")
 
-    A: the ocular surfaces h(r) (all but the first shifted down by ``shift`` cm steps), with the
-    limbus bounds marked. B: the lenses (posterior g and anterior g + tau) on ``base_eye``,
-    shifted up by ``shift``/2 steps.
+    r = _surface_r(base_eye)
+    ax_b.plot(r, base_eye.h(r), color="k", lw=1.2, label="eye h(r)")
+    for name, L in lenses.items():
+        rr = np.linspace(0.0, L.R_lens, 400)
+        g, tau = L.g(rr), thickness.eval(rr)[0] * UM
+        band = ax_b.fill_between(rr, g, g + tau, alpha=0.6, label=f"lens {name} (K = {L.K:g} cm)")
+        ax_b.plot(rr, g, color=band.get_facecolor()[0], lw=0.8)
+        clearance, = ax_c.plot(rr, (g - base_eye.h(rr)) / UM, lw=1.4, color=band.get_facecolor()[0][:3],
+                               label=f"lens {name}")
+        clearance.set_gid("clearance")
+    for ax in (ax_b, ax_c):
+        for rb in (base_eye.r_cornea, base_eye.r_sclera):
+            ax.axvline(rb, color="0.6", ls="--", lw=0.8)
+    r_max = 1.15 * max(L.R_lens for L in lenses.values())
+    z_lo = float(base_eye.h(min(r_max, base_eye.R_eye)))
+    ax_b.set(xlabel="r [cm]", ylabel="z [cm]", aspect="equal", xlim=(0, r_max), ylim=(z_lo - 0.05, 0.08))
+    ax_b.set_title(f"B  lenses on the eye before contact ({_tau_text(thickness)})", loc="left", fontsize=10)
+    ax_b.legend(fontsize=8, loc="lower left")
+    ax_c.axhline(0.0, color="k", lw=0.8)
+    ax_c.set(xlabel="r [cm]", ylabel="clearance g(r) - h(r) [µm]")
+    ax_c.set_title("C  clearance: posterior lens - eye (< 0: overlap)", loc="left", fontsize=10)
+    ax_c.legend(fontsize=8, loc="upper left")
+    return fig
+
+
+def eye_geometry_figure(path, eyes=None, lenses=None, base_eye=None, thickness: Thickness | None = None) -> Path:
+    """The paper's Figure "eye_geometry", in true position at equal aspect.
+
+    A: the ocular surfaces h(r) with the limbus bounds. B: the lenses (posterior g, anterior
+    g + tau) on ``base_eye`` before contact. C: the clearance g - h in µm along r (dashed: the
+    limbus bounds of ``base_eye``).
 
     Parameters
     ----------
     eyes : dict name -> EyeShape, default the four presets.
     lenses : dict name -> LensShape, default the three presets.
-    base_eye : EyeShape, default the average eye.
+    base_eye : EyeShape, default the first of ``eyes``.
+    thickness : Thickness of the lenses, default the constant 100 µm.
     """
-    eyes = eyes or {n: eye(n) for n in EYE_PRESETS}
-    lenses = lenses or {n: lens(n) for n in LENS_PRESETS}
-    base_eye = base_eye or eye("average")
-    fig = Figure(figsize=(11, 4.6), layout="constrained")
-    ax_a, ax_b = fig.subplots(1, 2)
-    for k, (name, e) in enumerate(eyes.items()):
-        r = _surface_r(e)
-        dz = -shift * k
-        line, = ax_a.plot(r, e.h(r) + dz, lw=1.6,
-                          label=_EYE_LABELS.get(name, name) + (f" ({dz:+.2g} cm)" if k else ""))
-        rl = np.array([e.r_cornea, e.r_sclera])
-        ax_a.plot(rl, e.h(rl) + dz, "o", ms=5, mfc="white", color=line.get_color())
-    for rb in {e.r_cornea for e in eyes.values()} | {e.r_sclera for e in eyes.values()}:
-        ax_a.axvline(rb, color="0.6", ls="--", lw=0.8)
-    ax_a.text(0.5, 1.01, "r = 0.5", transform=ax_a.get_xaxis_transform(), ha="center", fontsize=8)
-    ax_a.text(0.7, 1.01, "r = 0.7", transform=ax_a.get_xaxis_transform(), ha="center", fontsize=8)
-    ax_a.set(xlabel="r [cm]", ylabel="z [cm]", aspect="equal")
-    ax_a.set_title("A  ocular surfaces z = h(r) (o: limbus bounds)", loc="left", pad=14)
-    ax_a.legend(fontsize=8, loc="lower left", title="surface (vertical shift)", title_fontsize=8)
+    return _save(eye_geometry_plot(eyes, lenses, base_eye, thickness), path)
 
-    r = _surface_r(base_eye)
-    ax_b.plot(r, base_eye.h(r), color="k", lw=1.4, label="average eye h(r)")
-    for k, (name, L) in enumerate(lenses.items()):
-        rr = np.linspace(0.0, L.R_lens, 300)
-        g = L.g(rr) + 0.5 * shift * (k + 1)
-        band = ax_b.fill_between(rr, g, g + tau_um * UM, alpha=0.6,
-                                 label=f"{name} lens, K = {L.K} cm, shifted +{0.5 * shift * (k + 1):.2g} cm")
-        ax_b.plot(rr, g, color=band.get_facecolor()[0], lw=0.8)
-    ax_b.axvline(base_eye.r_cornea, color="0.6", ls="--", lw=0.8)
-    ax_b.axvline(base_eye.r_sclera, color="0.6", ls="--", lw=0.8)
-    ax_b.set(xlabel="r [cm]", ylabel="z [cm]", xlim=(0, 0.95), ylim=(-0.6, 0.25), aspect="equal")
-    ax_b.set_title(f"B  lenses (tau = {tau_um:g} µm) on the average eye", loc="left", pad=14)
-    ax_b.legend(fontsize=8, loc="lower left")
-    return _save(fig, path)
+
+def _tau_text(thickness: Thickness) -> str:
+    if thickness.kind == "constant":
+        return f"tau = {thickness.eval(0.0)[0]:g} µm"
+    return "tau(r) " + ("varying" if thickness.kind == "paper" else thickness.kind)
 
 
 def _surface_r(e, n=600):
@@ -82,24 +97,35 @@ def _surface_r(e, n=600):
     return e.R_eye * np.sin(0.5 * np.pi * t)
 
 
-def thickness_figure(path, thickness: Thickness | None = None, R_lens: float = 0.7,
-                     constant_um: float = 100.0) -> Path:
-    """Figure A1: tau(r) of the varying profile with its maximum, edge value and the constant lens."""
+def thickness_plot(thickness: Thickness | None = None, R_lens: float = 0.7,
+                   constant_um: float | None = 100.0, limbus=(0.5, 0.7)) -> Figure:
+    """The figure of :func:`thickness_figure`, not yet saved (the profile is the line ``tau``)."""
     thickness = thickness or Thickness.paper_varying()
     r = np.linspace(0.0, R_lens, 1401)
     tau = thickness.eval(r)[0]
     i = int(np.argmax(tau))
     fig = Figure(figsize=(6, 4), layout="constrained")
     ax = fig.subplots()
-    ax.axvspan(0.5, 0.7, color="0.92", label="limbus (0.5 <= r <= 0.7 cm)")
-    ax.plot(r, tau, lw=1.8, label="varying profile (Eq. thickness)")
-    ax.axhline(constant_um, color="k", ls="--", lw=1, label=f"constant {constant_um:g} µm")
-    ax.plot(r[i], tau[i], "v", color="C3", label=f"max {tau[i]:.1f} µm at r = {r[i]:.3f} cm")
-    ax.plot([0, R_lens], [tau[0], tau[-1]], "o", color="C2",
-            label=f"centre {tau[0]:.2f} µm, edge {tau[-1]:.2f} µm")
-    ax.set(xlabel="r [cm]", ylabel="lens thickness tau [µm]", xlim=(0, R_lens), ylim=(0, 1.1 * tau[i]))
-    ax.legend(fontsize=8, loc="upper left")
-    return _save(fig, path)
+    ax.axvspan(*limbus, color="0.92", label=f"limbus ({limbus[0]:g} <= r <= {limbus[1]:g} cm)")
+    line, = ax.plot(r, tau, lw=1.8, label=f"lens thickness ({_tau_text(thickness)})")
+    line.set_gid("tau")
+    if constant_um is not None:
+        ax.axhline(constant_um, color="k", ls="--", lw=1, label=f"constant {constant_um:g} µm")
+    if np.ptp(tau) > 0:
+        ax.plot(r[i], tau[i], "v", color="C3", label=f"max {tau[i]:.1f} µm at r = {r[i]:.3f} cm")
+        ax.plot([0, R_lens], [tau[0], tau[-1]], "o", color="C2",
+                label=f"centre {tau[0]:.2f} µm, edge {tau[-1]:.2f} µm")
+    ax.set(xlabel="r [cm]", ylabel="lens thickness tau [µm]", xlim=(0, R_lens), ylim=(0, 1.15 * tau[i]))
+    ax.legend(fontsize=8, loc="lower right" if np.ptp(tau) == 0 else "upper left")
+    return fig
+
+
+def thickness_figure(path, thickness: Thickness | None = None, R_lens: float = 0.7,
+                     constant_um: float | None = 100.0, limbus=(0.5, 0.7)) -> Path:
+    """tau(r) of a lens up to ``R_lens`` (default the paper's varying profile: its Figure A1),
+    with its maximum and edge values when it varies and, unless ``constant_um`` is None, a
+    constant lens for comparison; ``limbus`` (r_cornea, r_sclera) is shaded."""
+    return _save(thickness_plot(thickness, R_lens, constant_um, limbus), path)
 
 
 def _edge_segments(points, triangles):
@@ -141,7 +167,7 @@ def _rect(x, y, w, hgt):
     return Rectangle((x, y), w, hgt, fill=False, ec="C0", lw=1.2)
 
 
-def modulus_figure(eye_shape, path, modulus=None, mesh=None, n_grid: int = 900) -> Path:
+def modulus_figure(eye_shape, path, modulus=None, mesh=None, n_grid: int = 900, note: str = "") -> Path:
     """The heterogeneous E_eye (log colour scale) with the region boundaries.
 
     Parameters
@@ -151,6 +177,7 @@ def modulus_figure(eye_shape, path, modulus=None, mesh=None, n_grid: int = 900) 
     mesh : Mesh, optional
         If given, E is drawn at its nodes (what an FE solver samples); otherwise on a regular
         grid of ``n_grid`` points per cm, which shows the kinks of the field sharply.
+    note : a line under the title (e.g. that the scene's own eye is homogeneous).
     """
     from ..modulus import HeterogeneousModulus
 
@@ -162,7 +189,8 @@ def modulus_figure(eye_shape, path, modulus=None, mesh=None, n_grid: int = 900) 
         pc = _draw_modulus(ax, E, eye_shape, norm, mesh, n_grid)
         _region_lines(ax, E)
         ax.set(xlabel="r [cm]", ylabel="z [cm]", aspect="equal")
-    ax_a.set_title("A  heterogeneous Young's modulus E_eye", loc="left")
+    ax_a.set_title("A  heterogeneous Young's modulus E_eye" + (f"\n{note}" if note else ""), loc="left",
+                   fontsize=10 if note else None)
     ax_a.legend(fontsize=7, loc="lower left", facecolor="0.55", framealpha=1.0)
     ax_b.set(xlim=(0.3, 0.95), ylim=(-0.75, -0.05))
     ax_b.set_title("B  zoom: outer layer and limbus", loc="left")
