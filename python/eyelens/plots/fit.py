@@ -1,7 +1,7 @@
 """Figures of a lens fit (:mod:`eyelens.fit`): the normalised criteria of every lens, and the
 suction pressure and ocular displacement under each.
 
-Displacements are drawn in micrometres, stresses and pressures in MPa, lengths in cm.
+Displacements are drawn in µm, pressures in Pa, lengths in cm (:mod:`eyelens.units`).
 """
 from __future__ import annotations
 
@@ -11,7 +11,8 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from . import save
-from .sweep import UM, label
+from .. import units
+from .sweep import label
 
 
 def fit_criteria_figure(ranked, criteria, path) -> Path:
@@ -44,18 +45,17 @@ def fit_profiles_figure(profiles: dict, path) -> Path:
     axes = fig.subplots(1, 2 if elastic else 1, squeeze=False)
     ax = axes[0, 0]
     for name, (lens, _) in profiles.items():
-        ax.plot(lens["R"], lens["p"], lw=1.2, label=name)
+        ax.plot(lens["R"], units.pa(lens["p"]), lw=1.2, label=name)
     ax.axhline(0, color="0.5", lw=0.8)
     ax.set_xlabel("R (deformed radial position) [cm]")
-    ax.set_ylabel("suction pressure p [MPa]")
-    ax.ticklabel_format(axis="y", style="sci", scilimits=(-3, 3))
+    ax.set_ylabel("suction pressure p [Pa]")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7)
     if elastic:
         ax = axes[0, 1]
         for name, (_, s) in profiles.items():
             if s and "u_n" in s:
-                ax.plot(s["r"], np.asarray(s["u_n"]) * UM, lw=1.2, label=name)
+                ax.plot(s["r"], units.um(np.asarray(s["u_n"])), lw=1.2, label=name)
         ax.axhline(0, color="0.5", lw=0.8)
         ax.set_xlim(0, 0.9)
         ax.set_xlabel("r [cm]")

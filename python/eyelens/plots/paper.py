@@ -1,5 +1,8 @@
 """Figures of the paper's parameter studies: "material_props", "thickness", "shapes",
-"grid_refinement" (and the appendix figure of |u| on Gamma_out for every mesh)."""
+"grid_refinement" (and the appendix figure of |u| on Gamma_out for every mesh).
+
+Displacements in µm, pressures and stresses in Pa (:mod:`eyelens.units`), lengths in cm.
+"""
 from __future__ import annotations
 
 from pathlib import Path
@@ -7,10 +10,12 @@ from pathlib import Path
 import matplotlib
 from matplotlib.figure import Figure
 
+from .. import units
 from ..post import strip_average
 from . import save
 
-UM = 1e4
+UM = units.UM_PER_CM
+PA = units.PA_PER_MPA
 
 
 def material_figure(res, ratio, rel_p, rel_s, r_strip, path) -> Path:
@@ -41,12 +46,12 @@ def thickness_figure(const, vary, path) -> Path:
     axes = fig.subplots(1, 3)
     for res, style, lab in ((const, "-", r"constant $\tau$ = 100 µm"), (vary, "--", r"varying $\tau(r)$")):
         axes[0].plot(res.surface["r"], res.surface["u_n"] * UM, "k" + style, label=lab)
-        axes[1].plot(res.lens["s"], res.lens["p"], "k" + style, label=lab)
+        axes[1].plot(res.lens["s"], res.lens["p"] * PA, "k" + style, label=lab)
         r, s = strip_average(res)
-        axes[2].plot(r, s, "k" + style, label=lab)
+        axes[2].plot(r, s * PA, "k" + style, label=lab)
     axes[0].set(xlim=(0, 1.0), xlabel="eye reference r [cm]", ylabel=r"$u_n$ [µm]", title="A  normal displacement")
-    axes[1].set(xlabel="lens reference r [cm]", ylabel="p [MPa]", title="B  suction pressure")
-    axes[2].set(xlim=(0, 1.0), xlabel="eye reference r [cm]", ylabel=r"$S_{eff}$ [MPa]",
+    axes[1].set(xlabel="lens reference r [cm]", ylabel="p [Pa]", title="B  suction pressure")
+    axes[2].set(xlim=(0, 1.0), xlabel="eye reference r [cm]", ylabel=r"$S_{eff}$ [Pa]",
                 title="C  effective stress, 0.02 cm strip average")
     axes[0].legend()
     return save(fig, path)
@@ -62,14 +67,14 @@ def shapes_figure(res, eyes, lenses, path) -> Path:
             r = res[(e, l)]
             st = "k" + styles[l]
             axes[i, 0].plot(r.lens["s"], r.lens["eta_r"] * UM, st, label=f"{l} lens")
-            axes[i, 1].plot(r.lens["s"], r.lens["p"], st)
+            axes[i, 1].plot(r.lens["s"], r.lens["p"] * PA, st)
             axes[i, 2].plot(r.surface["r"], r.surface["u_n"] * UM, st)
             rs, s = strip_average(r)
-            axes[i, 3].plot(rs, s, st)
+            axes[i, 3].plot(rs, s * PA, st)
         axes[i, 0].set_ylabel(f"{e.replace('_', ' ')}\n" + r"$\eta_r$ [µm]")
-        axes[i, 1].set_ylabel("p [MPa]")
+        axes[i, 1].set_ylabel("p [Pa]")
         axes[i, 2].set_ylabel(r"$u_n$ [µm]")
-        axes[i, 3].set_ylabel(r"$S_{eff}$ [MPa]")
+        axes[i, 3].set_ylabel(r"$S_{eff}$ [Pa]")
         for a in axes[i, 2:]:
             a.set_xlim(0, 1.0)
     for j, t in enumerate(("radial lens displacement", "suction pressure", "normal ocular displacement",

@@ -53,10 +53,13 @@ class Raster:
         return np.ma.masked_array(out, mask=~self.inside)
 
     def draw(self, ax, values, label, *, signed=True, cmap=None, scale=1.0):
-        """One field: image, zero level curve when it changes sign, its own colour bar ``label``.
-        ``scale`` converts the values to the unit of the label."""
-        img = self.sample(values) * scale
-        lo, hi = (-symmetric_limit(img), symmetric_limit(img)) if signed else (0.0, float(img.max()) or 1.0)
+        """One field: image, zero level curve when it changes sign, its own colour bar ``label``
+        from -max|v| to max|v| (``signed``) or from 0 to max v. ``scale`` converts the values to
+        the unit of the label."""
+        v = np.asarray(values, dtype=float) * scale
+        img = self.sample(v)
+        lim = symmetric_limit(v)  # of the nodes: a peak between pixel centres keeps its colour
+        lo, hi = (-lim, lim) if signed else (0.0, lim)
         im = ax.imshow(img, origin="lower", extent=self.extent, cmap=cmap or ("RdBu_r" if signed else "viridis"),
                        vmin=lo, vmax=hi, interpolation="bilinear", aspect="equal")
         if signed and img.min() < 0 < img.max():

@@ -1,6 +1,9 @@
 """Figures of a sweep: the headline outputs against each swept parameter.
 
-Displacements are drawn in micrometres, stresses and pressures in MPa, lengths in cm.
+Each output is drawn in the unit people read (:data:`eyelens.units.QUANTITIES`: µm, Pa), each
+swept key labelled with its scene unit. An axis is logarithmic where the relation can be a
+power law: the swept values (and, for the y axis, the output) positive and spanning at least a
+decade.
 """
 from __future__ import annotations
 
@@ -9,35 +12,39 @@ from pathlib import Path
 
 from matplotlib.figure import Figure
 
+from .. import units
+from ..scene import KEYS_BY_NAME
 from . import save
 
-UM = 1e4  # cm -> um
 DEFAULT_OUTPUTS = ("S_eff_max", "p_min", "p_max", "p_edge", "un_max_inward_center",
                    "un_max_outward_limbus", "u_max", "iterations")
-# summary key -> (label, scale, unit)
-LABELS = {
-    "S_eff_max": ("max effective stress", 1.0, "MPa"), "S_abs_max": ("max |S_ij|", 1.0, "MPa"),
-    "p0": ("p(0)", 1.0, "MPa"), "p_min": ("min p", 1.0, "MPa"), "p_max": ("max p", 1.0, "MPa"),
-    "p_edge": ("p at the lens edge", 1.0, "MPa"), "p_abs_max": ("peak |p|", 1.0, "MPa"),
-    "un_max_inward_center": ("max inward u_n, centre", UM, "µm"),
-    "un_max_outward_limbus": ("max outward u_n, limbus", UM, "µm"),
-    "un_max_inward_edge": ("max inward u_n, lens edge", UM, "µm"),
-    "un_abs_max": ("max |u_n|", UM, "µm"), "u_max": ("max |u|", UM, "µm"),
-    "R_lens_edge": ("deformed lens edge R", 1.0, "cm"), "Sigma": ("Σ = R'(0)", 1.0, ""),
-    "iterations": ("coupling iterations", 1.0, ""), "wall_s": ("wall time", 1.0, "s"),
-    "time_s": ("case time", 1.0, "s"),
-}
+DECADE = 10.0  # the span (max / min) from which an axis of positive values is logarithmic
 MAX_SERIES = 10  # more combinations of the other parameters than this are drawn as points
 
 
 def label(key: str) -> str:
-    name, _, unit = LABELS.get(key, (key, 1.0, ""))
-    return f"{name} [{unit}]" if unit else name
+    """An output's axis label: its name and the unit people read."""
+    q = units.QUANTITIES.get(key)
+    if q is None:
+        return key
+    return f"{q.label} [{q.shown}]" if q.shown else q.label
+
+
+def param_label(key: str) -> str:
+    """A swept scene key with its unit (µm for the thickness keys, as the scene states them)."""
+    k = KEYS_BY_NAME.get(key)
+    unit = "" if k is None or k.unit == "-" else k.unit.replace("um", "µm")
+    return f"{key} [{unit}]" if unit else key
 
 
 def scaled(key: str, v):
-    s = LABELS.get(key, (key, 1.0, ""))[1]
-    return None if v is None else v * s
+    return None if v is None else units.shown(key, v)
+
+
+def log_scale(values) -> bool:
+    """True when ``values`` (3 or more) are all positive and span at least :data:`DECADE`."""
+    v = [x for x in values if x is not None]
+    return len(v) > 2 and min(v) > 0 and max(v) / min(v) >= DECADE
 
 
 def _number(v) -> float | None:
@@ -89,28 +96,32 @@ def _param_figure(p, others, order, rows, outputs, path) -> Path:
     nrow = math.ceil(len(outputs) / ncol)
     fig = Figure(figsize=(3.6 * ncol, 2.9 * nrow + 0.4), layout="constrained")
     axes = fig.subplots(nrow, ncol, squeeze=False)
-    positive = not categorical and all(isinstance(v, (int, float)) and v > 0 for v in xs_all)
-    logx = positive and len(xs_all) > 2 and max(xs_all) / min(xs_all) >= 50
+    logx = not categorical and all(isinstance(v, (int, float)) for v in xs_all) and log_scale(xs_all)
     for ax, key in zip(axes.flat, outputs):
-        for gi, (g, rs) in enumerate(groups.items()):
+        ys = []
+        for g, rs in groups.items():
             pts = sorted((pos[r[p]], r[p], scaled(key, _number(r.get(key)))) for r in rs if r.get(p) in pos)
             pts = [(i, x, y) for i, x, y in pts if y is not None]
             if not pts:
                 continue
             x = [i if categorical else xv for i, xv, _ in pts]
             y = [yv for _, _, yv in pts]
+            ys += y
             name = ", ".join(f"{q}={v}" for q, v in zip(others, g)) or None
             if as_lines:
                 ax.plot(x, y, "o-", ms=3, lw=1.2, label=name)
             else:
                 ax.plot(x, y, ".", ms=3, color="0.3")
         ax.set_ylabel(label(key), fontsize=8)
-        ax.set_xlabel(p, fontsize=8)
+        ax.set_xlabel(param_label(p), fontsize=8)
         ax.tick_params(labelsize=7)
-        ax.ticklabel_format(axis="y", style="sci", scilimits=(-3, 4), useOffset=False)
         ax.grid(alpha=0.3)
         if logx:
             ax.set_xscale("log")
+        if logx and log_scale(ys):  # log-log: a power law is a straight line
+            ax.set_yscale("log")
+        else:
+            ax.ticklabel_format(axis="y", style="sci", scilimits=(-3, 4), useOffset=False)
         if categorical:
             ax.set_xticks(range(len(xs_all)), [str(v) for v in xs_all], rotation=30, fontsize=7)
     for ax in list(axes.flat)[len(outputs):]:
