@@ -78,7 +78,7 @@ def test_standard_figure_states_units_scene_edge_and_sign(result, tmp_path, monk
     edge = [line.get_xdata()[0] for line in ax_c.get_lines() if line.get_linestyle() == "--"
             and np.ptp(line.get_xdata()) == 0]
     assert result.summary["R_lens_edge"] in edge
-    assert any("inward < 0" in t.get_text() for t in ax_c.texts)
+    assert "u_n < 0: inward" in ax_c.get_ylabel()
     assert len(_images(fig)) == 3
 
 

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .style import colorbar, symmetric_limit
+from .style import colour_key, symmetric_limit
 
 PIXELS = 320  # samples across r, about the width of a field panel in pixels at 100 dpi
 
@@ -67,7 +67,7 @@ class Raster:
             rr = np.linspace(r0, r1, self.shape[1] + 1)[:-1] + 0.5 * (r1 - r0) / self.shape[1]
             zz = np.linspace(z0, z1, self.shape[0] + 1)[:-1] + 0.5 * (z1 - z0) / self.shape[0]
             ax.contour(rr, zz, img, levels=[0.0], colors="k", linewidths=0.7)
-        colorbar(ax, im, label)
+        colour_key(ax, im, label)
         return im
 
 

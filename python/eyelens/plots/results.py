@@ -16,16 +16,16 @@ from matplotlib.ticker import MaxNLocator
 from .. import units
 from . import save
 from .raster import Raster
-from .style import FIXED, colorbar, fix_positions, panel_label, scene_caption, scene_of, stress_unit, symmetric_limit
+from .style import FIXED, colour_key, fix_positions, panel_label, scene_caption, scene_of, stress_unit, symmetric_limit
 
 DPI = 100
-SIGN = "u_n: outward normal component (inward < 0)"
+SIGN = "u_n < 0: inward"
 
 
 def _grid(fig, rows, cols, top, bottom, hspace):
     """Axes at fixed positions, room on the right of each for its colour bar."""
     return fig.subplots(rows, cols, squeeze=False, gridspec_kw=dict(
-        left=0.06, right=0.93, top=top, bottom=bottom, wspace=0.42, hspace=hspace))
+        left=0.075, right=0.93, top=top, bottom=bottom, wspace=0.42, hspace=hspace))
 
 
 def _caption(fig, result, y=0.012):
@@ -81,11 +81,10 @@ def standard_figure(result, path, raster: Raster | None = None) -> Path:
         _lines(ax, S["r"], (("u_r", "-", "u_r"), ("u_z", "--", "u_z"), ("u_n", ":", "u_n"),
                             ("u_abs", "-.", "|u|")), S, um)
         ax.set_xlim(0, min(1.0, float(S["r"].max())))
-        ax.legend(loc="center right", fontsize=8)
+        ax.legend(loc="lower right", fontsize=8)
         if result.summary.get("R_lens_edge") is not None:
             _edge(ax, float(result.summary["R_lens_edge"]))
-    ax.set(xlabel="eye reference r [cm]", ylabel="displacement [µm]", title="Ocular surface displacements")
-    ax.text(0.03, 0.04, SIGN, transform=ax.transAxes, fontsize=8)
+    ax.set(xlabel="eye reference r [cm]", ylabel=f"displacement [µm]   ({SIGN})", title="Ocular surface displacements")
     if "u" in F:
         raster, eye = raster or Raster.of(F), scene_of(result).geometry.eye
         for a, values, name in ((axes[1, 0], F["u"][:, 0], "u_r"), (axes[1, 1], F["u"][:, 1], "u_z"),
@@ -116,7 +115,7 @@ def _strip_panel(ax, strip, key, title, signed):
                    interpolation="bilinear", cmap="RdBu_r" if signed else "viridis",
                    vmin=-lim if signed else 0.0, vmax=lim)
     ax.set(xlabel="eye reference r [cm]", ylabel="depth below Γ_out [µm]", title=title)
-    colorbar(ax, im, unit)
+    colour_key(ax, im, unit)
 
 
 def stresses_figure(result, path, raster: Raster | None = None) -> Path:

@@ -1,4 +1,4 @@
-"""What the figures of a result share: the stress unit, colour bars, panel letters, the scene caption.
+"""What the figures of a result share: the stress unit, colour keys, panel letters, the scene caption.
 
 Layouts are fixed fractions of the figure, not computed by a layout engine: tight or
 constrained layout measures every tick label and cost more than all the drawing together.
@@ -6,7 +6,11 @@ constrained layout measures every tick label and cost more than all the drawing 
 from __future__ import annotations
 
 import numpy as np
-from matplotlib.ticker import MaxNLocator
+from matplotlib.image import BboxImage
+from matplotlib.lines import Line2D
+from matplotlib.patches import Rectangle
+from matplotlib.ticker import MaxNLocator, ScalarFormatter
+from matplotlib.transforms import Bbox, TransformedBbox
 
 from .. import units
 
@@ -29,21 +33,35 @@ def symmetric_limit(values) -> float:
     return lim if lim > 0 and np.isfinite(lim) else 1.0
 
 
-def colorbar(ax, mappable, label):
-    """A colour bar in a slim axes right of ``ax`` that takes no room from it."""
-    cax = ax.inset_axes((1.03, 0.0, 0.045, 1.0))
-    cb = ax.figure.colorbar(mappable, cax=cax)
-    cb.locator = MaxNLocator(4)
-    cb.update_ticks()
-    cb.set_label(label)
-    return cb
+def colour_key(ax, mappable, label):
+    """The colour scale of ``mappable`` as a bar right of ``ax``, with 3-5 ticks and ``label``.
 
-
-def scene_of(result):
-    """The :class:`~eyelens.scene.Scene` a result ran (its resolved keys, so its shapes)."""
-    from ..scene import Scene
-
-    return Scene(result.scene)
+    Drawn straight onto the figure (an image, an outline, tick marks and texts) rather than as a
+    matplotlib colour bar: a colour bar is an axes of its own, and creating and drawing its axes
+    was 25 % of the stresses figure's time (bench/results/figure_speed.md), the key ~3 %.
+    """
+    fig = ax.figure
+    ax.apply_aspect()  # an equal-aspect axes has its final box only now
+    box = ax.get_position()
+    w_in = fig.get_size_inches()[0]
+    x0, y0, w, h = box.x1 + 0.1 / w_in, box.y0, 0.16 / w_in, box.height
+    lo, hi = mappable.norm.vmin, mappable.norm.vmax
+    bar = BboxImage(TransformedBbox(Bbox.from_bounds(x0, y0, w, h), fig.transFigure), cmap=mappable.get_cmap(),
+                    norm=mappable.norm, origin="lower", interpolation="nearest")
+    bar.set_data(np.linspace(lo, hi, 256)[:, None])
+    fig.add_artist(bar)
+    fig.add_artist(Rectangle((x0, y0), w, h, transform=fig.transFigure, fill=False, lw=0.8, ec="k"))
+    tick = 0.05 / w_in
+    text = ScalarFormatter()
+    text.create_dummy_axis()
+    ticks = [v for v in MaxNLocator(4).tick_values(lo, hi) if lo <= v <= hi]
+    text.set_locs(ticks)
+    for v in ticks:
+        y = y0 + h * (v - lo) / (hi - lo)
+        fig.add_artist(Line2D([x0 + w, x0 + w + tick], [y, y], transform=fig.transFigure, lw=0.8, color="k"))
+        fig.text(x0 + w + 1.5 * tick, y, text(v), va="center", fontsize=9)
+    fig.text(x0 + w / 2, y0 + h + 0.006, label, ha="center", va="bottom", fontsize=9)  # the unit, on top
+    return bar
 
 
 def fix_positions(fig, ticks: int = 4):
@@ -63,6 +81,13 @@ def fix_positions(fig, ticks: int = 4):
                 axis.set_major_locator(MaxNLocator(ticks))
             if axis.label.get_text():
                 axis.set_label_coords(x, y)
+
+
+def scene_of(result):
+    """The :class:`~eyelens.scene.Scene` a result ran (its resolved keys, so its shapes)."""
+    from ..scene import Scene
+
+    return Scene(result.scene)
 
 
 def panel_label(ax, letter):
