@@ -9,7 +9,7 @@ import numpy as np
 from matplotlib.image import BboxImage
 from matplotlib.lines import Line2D
 from matplotlib.patches import Rectangle
-from matplotlib.ticker import MaxNLocator, ScalarFormatter
+from matplotlib.ticker import FixedLocator, MaxNLocator, ScalarFormatter
 from matplotlib.transforms import Bbox, TransformedBbox
 
 from .. import units
@@ -54,7 +54,7 @@ def colour_key(ax, mappable, label):
     tick = 0.05 / w_in
     text = ScalarFormatter()
     text.create_dummy_axis()
-    ticks = [v for v in MaxNLocator(4).tick_values(lo, hi) if lo <= v <= hi]
+    ticks = _ticks_within(lo, hi, 4)
     text.set_locs(ticks)
     for v in ticks:
         y = y0 + h * (v - lo) / (hi - lo)
@@ -78,7 +78,7 @@ def fix_positions(fig, ticks: int = 4):
         gap_x, gap_y = 0.36 / (box.height * h_in), 0.62 / (box.width * w_in)  # inches, as axes fractions
         for axis, (x, y) in ((ax.xaxis, (0.5, -gap_x)), (ax.yaxis, (-gap_y, 0.5))):
             if axis.get_scale() == "linear":
-                axis.set_major_locator(MaxNLocator(ticks))
+                axis.set_major_locator(_in_view(axis, ticks))
             if axis.label.get_text():
                 axis.set_label_coords(x, y)
 
@@ -88,6 +88,18 @@ def scene_of(result):
     from ..scene import Scene
 
     return Scene(result.scene)
+
+
+def _in_view(axis, n) -> FixedLocator:
+    """At most n + 1 round ticks inside the axis' current limits: a plain MaxNLocator also
+    places one beyond each end, and every tick, drawn or not, is a costly object."""
+    return FixedLocator(_ticks_within(*sorted(axis.get_view_interval()), n))
+
+
+def _ticks_within(lo, hi, n) -> list[float]:
+    """MaxNLocator's round ticks between lo and hi, the ends included to rounding (1.2000000000000002)."""
+    eps = 1e-9 * (hi - lo)
+    return [t for t in MaxNLocator(n).tick_values(lo, hi) if lo - eps <= t <= hi + eps]
 
 
 def panel_label(ax, letter):
