@@ -95,9 +95,14 @@ def table(rows: dict[str, list[dict]]) -> str:
     return "\n".join(lines)
 
 
-STAGES = (("tight_layout", "tight_layout"), ("tricontourf", "tricontourf"), ("tricontour (zero lines)", "tricontour"),
-          ("pcolormesh (strip)", "pcolormesh"), ("colorbar", "colorbar"), ("savefig: draw", "draw"),
-          ("savefig: PNG encoding", "encode"))
+# (label, file the function is in, function name) of the stages of the before figures
+STAGES = (("tight_layout", "figure.py", "tight_layout"),
+          ("tricontourf (41 levels)", "_tricontour.py", "tricontourf"),
+          ("tricontour (zero lines)", "_tricontour.py", "tricontour"),
+          ("pcolormesh (strip)", "_axes.py", "pcolormesh"),
+          ("colorbar", "figure.py", "colorbar"),
+          ("savefig: drawing", "figure.py", "draw"),
+          ("savefig: PNG encoding", "~", "<method 'encode' of 'ImagingEncoder' objects>"))
 
 
 def profile_before(folder, module, out, pythonpath) -> str:
@@ -114,8 +119,8 @@ def profile_before(folder, module, out, pythonpath) -> str:
         st = pstats.Stats(pr).stats
         tot = max(v[3] for v in st.values())
         res = {{"total": tot}}
-        for label, fn in {STAGES!r}:
-            res[label] = sum(v[3] for (f, l, n), v in st.items() if n == fn and ("matplotlib" in f or fn == "encode"))
+        for label, where, fn in {STAGES!r}:
+            res[label] = sum(v[3] for (f, l, n), v in st.items() if n == fn and f.endswith(where))
         print(json.dumps(res))
     """)
     env = {**os.environ, "PYTHONPATH": pythonpath, "MPLBACKEND": "Agg"}
@@ -123,7 +128,8 @@ def profile_before(folder, module, out, pythonpath) -> str:
     res = json.loads(p.stdout.splitlines()[-1])
     tot = res.pop("total")
     lines = [f"Profile of one warm drawing of the before figures (cProfile, which roughly doubles the "
-             f"times; total {tot:.2f} s; stages overlap: draw includes the contour and text drawing):", "",
+             f"times; total {tot:.2f} s; tight_layout measures every text, drawing includes the contours' "
+             "and texts' rendering):", "",
              "| stage | cumulative [s] | share |", "|---|---:|---:|"]
     lines += [f"| {k} | {v:.3f} | {v / tot:.0%} |" for k, v in res.items()]
     return "\n".join(lines)

@@ -149,3 +149,8 @@ def test_exaggeration_is_round_and_makes_the_largest_displacement_visible(u, siz
 def test_run_writes_the_deformed_figure(result, tmp_path):
     names = [p.name for p in results.write_run_figures(result, tmp_path)]
     assert names == ["standard.png", "stresses.png", "deformed.png"]
+
+
+def test_run_figures_follow_what_the_result_holds(tmp_path):
+    rigid = eyelens.solve({"eye": {"model": "rigid"}})  # no eye fields, no surface displacement
+    assert [p.name for p in results.write_run_figures(rigid, tmp_path)] == ["standard.png"]

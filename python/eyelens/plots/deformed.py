@@ -68,7 +68,7 @@ def deformed_figure(result, path) -> Path:
     with rc_context(FIXED):
         ax_a, ax_b = fig.subplots(1, 2, gridspec_kw=dict(left=0.06, right=0.985, top=0.88, bottom=0.16,
                                                          wspace=0.18, width_ratios=(1.0, 1.25)))
-    z_b = float(np.asarray(result.fields["points"])[:, 1].min()) if "points" in result.fields else surf[:, 1].min()
+    z_b = geo.eye.z_bottom
     r_ref = np.linspace(0.0, geo.eye.R_eye, 400)
     for ax in (ax_a, ax_b):
         # polygons as collections: Axes.fill walks every vertex to update the data limits

@@ -162,6 +162,6 @@ def write_run_figures(result, folder) -> list[Path]:
     out = [standard_figure(result, folder / "standard.png", raster)]
     if "S" in result.fields or result.strip:
         out.append(stresses_figure(result, folder / "stresses.png", raster))
-    if "u" in result.fields:
+    if "u_r" in result.surface:  # an elastic eye: its surface moved
         out.append(deformed_figure(result, folder / "deformed.png"))
     return out
