@@ -1,12 +1,17 @@
 """Figures (matplotlib, rendered off-screen to PNG).
 
 Each figure function takes model objects and an output path, writes one PNG and returns the
-path. The figures are built on ``matplotlib.figure.Figure`` objects, so importing this package
-neither selects a GUI backend nor touches pyplot's global state.
+path. The figures are built on ``matplotlib.figure.Figure`` objects and saved through their own
+Agg canvas, so importing this package or drawing never selects a backend, never imports
+pyplot and never changes ``matplotlib.rcParams`` (settings are applied with ``rc_context``).
 
 * :mod:`eyelens.plots.geometry`: ocular surfaces and lenses, thickness profile, mesh,
   heterogeneous Young's modulus.
-* :mod:`eyelens.plots.results`: the paper's Figures "standard" and "stresses" of one result.
+* :mod:`eyelens.plots.results`: the paper's Figures "standard" and "stresses" of one result,
+  and the figures `eyelens run` writes.
+* :mod:`eyelens.plots.deformed`: the deformed lens on the deformed eye (exaggerated).
+* :mod:`eyelens.plots.raster`: fields of the eye as images, the mesh located once per result.
+* :mod:`eyelens.plots.style`: units, colour keys, fixed label positions, the scene caption.
 * :mod:`eyelens.plots.paper`: the paper's parameter studies (material, thickness, shapes, mesh).
 * :mod:`eyelens.plots.sweep`: a sweep's headline outputs against each swept parameter.
 * :mod:`eyelens.plots.fit`: a lens fit's normalised criteria and the profiles under each lens.

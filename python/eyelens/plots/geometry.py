@@ -30,7 +30,7 @@ def eye_geometry_plot(eyes=None, lenses=None, base_eye=None, thickness: Thicknes
     """The figure of :func:`eye_geometry_figure`, not yet saved (its artists carry labels)."""
     eyes = eyes or {n: eye(n) for n in EYE_PRESETS}
     lenses = lenses or {n: lens(n) for n in LENS_PRESETS}
-    base_eye = base_eye or next(iter(eyes.values()))
+    base_eye = base_eye or eyes.get("average") or next(iter(eyes.values()))
     thickness = thickness or Thickness.constant(100.0)
     fig = Figure(figsize=(15, 4.8), layout="constrained")
     ax_a, ax_b, ax_c = fig.subplots(1, 3, width_ratios=(1.0, 1.0, 1.1))
@@ -79,7 +79,7 @@ def eye_geometry_figure(path, eyes=None, lenses=None, base_eye=None, thickness: 
     ----------
     eyes : dict name -> EyeShape, default the four presets.
     lenses : dict name -> LensShape, default the three presets.
-    base_eye : EyeShape, default the first of ``eyes``.
+    base_eye : EyeShape, default the average eye of ``eyes``, else its first.
     thickness : Thickness of the lenses, default the constant 100 µm.
     """
     return _save(eye_geometry_plot(eyes, lenses, base_eye, thickness), path)

@@ -9,14 +9,13 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-from matplotlib import rc_context
 from matplotlib.figure import Figure
 from matplotlib.ticker import MaxNLocator
 
 from .. import units
 from . import save
 from .raster import Raster
-from .style import FIXED, colour_key, fix_positions, panel_label, scene_caption, scene_of, stress_unit, symmetric_limit
+from .style import colour_key, fix_positions, panel_label, scene_caption, scene_of, stress_unit, symmetric_limit
 
 DPI = 100
 SIGN = "u_n < 0: inward"
@@ -60,8 +59,7 @@ def standard_figure(result, path, raster: Raster | None = None) -> Path:
     grid (:class:`Raster`), shared by the figures of one result."""
     L, S, F = result.lens, result.surface, result.fields
     fig = Figure(figsize=(14, 8.2))
-    with rc_context(FIXED):
-        axes = _grid(fig, 2, 3, top=0.95, bottom=0.1, hspace=0.32)
+    axes = _grid(fig, 2, 3, top=0.95, bottom=0.1, hspace=0.32)
     um = units.UM_PER_CM
     ax = axes[0, 0]
     _lines(ax, L["s"], (("eta_r", "-", "η_r"), ("eta_z", "--", "η_z"), ("eta_n", ":", "η_n"),
@@ -124,8 +122,7 @@ def stresses_figure(result, path, raster: Raster | None = None) -> Path:
     strip under Γ_out (depth in µm)."""
     F, strip = result.fields, result.strip
     fig = Figure(figsize=(11, 12))
-    with rc_context(FIXED):
-        axes = _grid(fig, 3, 2, top=0.965, bottom=0.06, hspace=0.3)
+    axes = _grid(fig, 3, 2, top=0.965, bottom=0.06, hspace=0.3)
     if "S" in F:
         raster, eye = raster or Raster.of(F), scene_of(result).geometry.eye
         unit, f = stress_unit(F["S"])

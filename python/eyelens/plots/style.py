@@ -15,11 +15,6 @@ from matplotlib.transforms import Bbox, TransformedBbox
 from .. import units
 
 
-# rc settings to build the axes under (matplotlib.rc_context: local, the user's rc stays): a
-# title at a fixed height is not moved above the tick labels, which costs a measurement per axes
-FIXED = {"axes.titley": 1.0}
-
-
 def stress_unit(values_mpa) -> tuple[str, float]:
     """(unit, factor from MPa) for stresses and pressures: Pa, or kPa from 1000 Pa on, so tick
     labels keep at most 3 digits."""
@@ -67,12 +62,15 @@ def colour_key(ax, mappable, label):
 def fix_positions(fig, ticks: int = 4):
     """Place every axis label at a fixed distance from its axes and thin the ticks, before drawing.
 
-    Matplotlib otherwise measures the tick labels of every axes to place its axis labels, and
-    (unless the axes were made under :data:`FIXED`) its title: ~40 % of the drawing time of a
-    9-axes figure. Fixed distances suit the fixed layouts here.
+    Matplotlib otherwise measures the tick labels of every axes to place its axis labels and
+    its titles (a title given a height stays there): ~40 % of the drawing time of a 9-axes
+    figure. Fixed distances suit the fixed layouts here.
     """
     w_in, h_in = fig.get_size_inches()
     for ax in fig.axes:
+        for loc in ("center", "left"):
+            if ax.get_title(loc):
+                ax.set_title(ax.get_title(loc), loc=loc, y=1.0)
         ax.apply_aspect()  # an equal-aspect axes shrinks its box now, not at drawing time
         box = ax.get_position()
         gap_x, gap_y = 0.36 / (box.height * h_in), 0.62 / (box.width * w_in)  # inches, as axes fractions
