@@ -128,7 +128,7 @@ def test_deformed_figure_states_its_factor_and_puts_the_lens_on_the_eye(result, 
     deformed.deformed_figure(result, tmp_path / "d.png")
     fig = figs[0]
     factor = deformed.exaggeration(result.summary["u_max"], 1.2)
-    assert factor >= 100 and f"× {factor:g}" in fig._suptitle.get_text()
+    assert factor >= 100 and f"× {factor:g}" in fig.get_suptitle()
     ax = fig.axes[0]
     eye_line = next(line for line in ax.get_lines() if line.get_label().startswith("deformed eye"))
     lens_poly = next(c for c in ax.collections if c.get_label().startswith("deformed lens"))
