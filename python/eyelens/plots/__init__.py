@@ -22,7 +22,7 @@ from pathlib import Path
 def save(fig, path, dpi: int = 120, layout: bool = True, fast: bool = False) -> Path:
     """Lay out and write ``fig`` (a ``matplotlib.figure.Figure``) to ``path`` with its own Agg
     canvas; return the path. ``layout=False``: the figure placed its axes itself (tight layout
-    measures every label, which costs more than the drawing). ``fast``: zlib level 1 instead
+    measures every text, a third of the time of a many-panel figure). ``fast``: zlib level 1 instead
     of 6, half the encoding time of a megapixel PNG for a file ~25 % larger."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
 

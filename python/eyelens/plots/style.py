@@ -1,7 +1,7 @@
 """What the figures of a result share: the stress unit, colour keys, panel letters, the scene caption.
 
-Layouts are fixed fractions of the figure, not computed by a layout engine: tight or
-constrained layout measures every tick label and cost more than all the drawing together.
+Layouts are fixed fractions of the figure, not computed by a layout engine: tight layout
+measures every text of every axes and was 38 % of the time of the figures of a run.
 """
 from __future__ import annotations
 
@@ -33,7 +33,7 @@ def colour_key(ax, mappable, label):
 
     Drawn straight onto the figure (an image, an outline, tick marks and texts) rather than as a
     matplotlib colour bar: a colour bar is an axes of its own, and creating and drawing its axes
-    was 25 % of the stresses figure's time (bench/results/figure_speed.md), the key ~3 %.
+    was 25 % of the stresses figure's time (bench/results/figure_speed.md), the keys ~5 %.
     """
     fig = ax.figure
     ax.apply_aspect()  # an equal-aspect axes has its final box only now
@@ -47,7 +47,7 @@ def colour_key(ax, mappable, label):
     fig.add_artist(bar)
     fig.add_artist(Rectangle((x0, y0), w, h, transform=fig.transFigure, fill=False, lw=0.8, ec="k"))
     tick = 0.05 / w_in
-    text = ScalarFormatter()
+    text = ScalarFormatter(useOffset=False)  # every label whole: no "+1e3" above the bar
     text.create_dummy_axis()
     ticks = _ticks_within(lo, hi, 4)
     text.set_locs(ticks)
