@@ -59,7 +59,9 @@ def eye_geometry_plot(eyes=None, lenses=None, base_eye=None, thickness: Thicknes
     r_max = 1.15 * max(L.R_lens for L in lenses.values())
     z_lo = float(base_eye.h(min(r_max, base_eye.R_eye)))
     ax_b.set(xlabel="r [cm]", ylabel="z [cm]", aspect="equal", xlim=(0, r_max), ylim=(z_lo - 0.05, 0.08))
-    ax_b.set_title(f"B  lenses on the eye before contact ({_tau_text(thickness)})", loc="left", fontsize=10)
+    base_name = next((_EYE_LABELS.get(n, n) for n, e in eyes.items() if e is base_eye), "the eye")
+    ax_b.set_title(f"B  lenses on the eye ({base_name}) before contact, {_tau_text(thickness)}", loc="left",
+                   fontsize=10)
     ax_b.legend(fontsize=8, loc="lower left")
     ax_c.axhline(0.0, color="k", lw=0.8)
     ax_c.set(xlabel="r [cm]", ylabel="clearance g(r) - h(r) [µm]")
