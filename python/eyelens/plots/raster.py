@@ -11,7 +11,7 @@ import numpy as np
 
 from .style import colour_key, symmetric_limit
 
-PIXELS = 320  # samples across r, about the width of a field panel in pixels at 100 dpi
+PIXELS = 280  # samples across r, about the width of a field panel in pixels at 100 dpi
 
 
 def sub_triangles(triangles) -> np.ndarray:

@@ -46,7 +46,10 @@ def _edge(ax, r, text=True):
 
 
 def _mark_edge_on_surface(ax, result, eye):
-    """The deformed lens edge as a marker on Γ_out in a field panel."""
+    """Γ_out as a thin line (it also hides the pixel steps of the image's edge) and the deformed
+    lens edge as a marker on it, in a field panel."""
+    r = eye.R_eye * np.sin(np.linspace(0.0, 0.5 * np.pi, 200))  # dense where the sclera turns down
+    ax.plot(r, eye.h(r), color="0.35", lw=0.7)
     R = result.summary.get("R_lens_edge")
     if R is not None:
         ax.plot([R], [float(eye.h(R))], "v", color="k", ms=6, clip_on=False)
