@@ -10,7 +10,6 @@ from pathlib import Path
 
 import numpy as np
 from matplotlib.figure import Figure
-from matplotlib.ticker import MaxNLocator
 
 from .. import units
 from . import save
@@ -22,7 +21,7 @@ SIGN = "u_n < 0: inward"
 
 
 def _grid(fig, rows, cols, top, bottom, hspace):
-    """Axes at fixed positions, room on the right of each for its colour bar."""
+    """Axes at fixed positions, room on the right of each for its colour key."""
     return fig.subplots(rows, cols, squeeze=False, gridspec_kw=dict(
         left=0.075, right=0.93, top=top, bottom=bottom, wspace=0.42, hspace=hspace))
 
@@ -36,7 +35,6 @@ def _lines(ax, x, curves, data, scale):
         if key in data:
             ax.plot(x, np.asarray(data[key]) * scale, style, lw=1.3, label=label)
     ax.axhline(0, color="0.6", lw=0.6)
-    ax.yaxis.set_major_locator(MaxNLocator(6))
 
 
 def _edge(ax, r, text=True):
@@ -45,7 +43,7 @@ def _edge(ax, r, text=True):
         ax.text(r, 0.98, " lens edge", transform=ax.get_xaxis_transform(), va="top", fontsize=8, color="0.35")
 
 
-def _mark_edge_on_surface(ax, result, eye):
+def _surface_and_edge(ax, result, eye):
     """Γ_out as a thin line (it also hides the pixel steps of the image's edge) and the deformed
     lens edge as a marker on it, in a field panel."""
     r = eye.R_eye * np.sin(np.linspace(0.0, 0.5 * np.pi, 200))  # dense where the sclera turns down
@@ -93,7 +91,7 @@ def standard_figure(result, path, raster: Raster | None = None) -> Path:
             raster.draw(a, values, "µm", scale=um)
             a.set(title=f"{name} in the eye" + (" (inward < 0)" if name == "u_n" else ""),
                   xlabel="r [cm]", ylabel="z [cm]")
-            _mark_edge_on_surface(a, result, eye)
+            _surface_and_edge(a, result, eye)
     else:
         for a in axes[1]:
             a.set_visible(False)
@@ -133,7 +131,7 @@ def stresses_figure(result, path, raster: Raster | None = None) -> Path:
         for i, (a, name) in enumerate(zip(axes.flat[:4], names)):
             raster.draw(a, F["S"][:, i], unit, scale=f)
             a.set(title=f"{name} in the eye", xlabel="r [cm]", ylabel="z [cm]")
-            _mark_edge_on_surface(a, result, eye)
+            _surface_and_edge(a, result, eye)
     else:
         for a in axes.flat[:4]:
             a.set_visible(False)
