@@ -239,7 +239,7 @@ def build_parser() -> argparse.ArgumentParser:
     r = sub.add_parser("run", help="solve one scene and write its result folder and figures",
                        description="Solve one scene (the paper's baseline when none is given), print "
                                    "the headline numbers and write summary.json, profile CSVs, result.npz, "
-                                   "fields.vtu and the figures standard.png and stresses.png.")
+                                   "fields.vtu and the figures standard.png, stresses.png and deformed.png.")
     r.add_argument("scene", nargs="?", help="scene TOML file, or the name of a shipped one (baseline, "
                    "paper/heterogeneous; eyelens scene --list); default: the paper's baseline")
     r.add_argument("--out", default="out/run", help="result folder (default: %(default)s)")
