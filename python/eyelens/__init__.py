@@ -12,11 +12,12 @@ from .errors import EyelensError, ParameterError, SolverError  # noqa: E402
 from .scene import Scene  # noqa: E402
 
 
-def solve(scene=None, *, progress=None):
+def solve(scene=None, *, progress=None, cache=True):
     """Solve a scene and return its :class:`~eyelens.result.Result`; see :func:`eyelens.pipeline.solve`.
 
     ``scene``: a :class:`Scene`, a dict of scene keys (docs/scene.md), a TOML path, or None for
     the paper's baseline. Lengths in cm, thickness in um, moduli and pressures in MPa.
+    ``cache=False``: do not use the persistent mesh cache (docs/cache.md).
 
     >>> import eyelens
     >>> r = eyelens.solve({"eye": {"model": "rigid"}, "lens": {"E": 0.2}})   # no FE: the lens alone
@@ -28,7 +29,7 @@ def solve(scene=None, *, progress=None):
     """
     from .pipeline import solve as _solve
 
-    return _solve(scene, progress=progress)
+    return _solve(scene, progress=progress, cache=cache)
 
 
 __all__ = ["Scene", "solve", "EyelensError", "ParameterError", "SolverError"]

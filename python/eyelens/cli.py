@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import argparse
 import errno
+import os
 import sys
 import tomllib
 from pathlib import Path
@@ -84,14 +85,13 @@ def headline_table(summary: dict) -> str:
 
 def cmd_run(a):
     from . import folders, pipeline
-    from .plots.results import write_run_figures
 
     scene = load_scene(a.scene, a.set, a.accuracy)
     folders.check_target(a.out, overwrite=a.overwrite)  # refuse before the work, not after
     if not a.quiet:
         print(f"eyelens run: {a.scene or 'baseline scene'} -> {a.out}", file=sys.stderr)
     result = pipeline.solve(scene, progress=_progress(a.quiet))
-    folder = _save_run(result, a, write_run_figures if scene["output.figures"] else None)
+    folder = _save_run(result, a, _run_figures() if scene["output.figures"] else None)
     print(headline_table(result.summary))
     written = sorted(p.name for p in folder.iterdir())
     print(f"wrote {folder}/: {', '.join(written)}")
@@ -101,6 +101,12 @@ def cmd_run(a):
         print(f"eyelens: coupling did not converge: {result.summary['stop_reason']}", file=sys.stderr)
         return EXIT_NOT_CONVERGED
     return 0
+
+
+def _run_figures():
+    from .plots.results import write_run_figures  # matplotlib: only when figures are drawn
+
+    return write_run_figures
 
 
 def _save_run(result, a, extras) -> Path:
@@ -221,6 +227,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--accuracy", choices=("fast", "balanced", "accurate"), help="accuracy preset")
     r.add_argument("--quiet", action="store_true", help="no banner and no per-iteration progress")
     _overwrite_args(r, converged=True)
+    _cache_args(r)
     r.set_defaults(func=cmd_run)
 
     g = sub.add_parser("geometry", help="draw the geometry, thickness, mesh and modulus figures",
@@ -230,6 +237,7 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a scene key (repeatable)")
     g.add_argument("--out", default="out/geometry", help="output folder (default: %(default)s)")
     _overwrite_args(g)
+    _cache_args(g)
     g.set_defaults(func=cmd_geometry)
 
     pp = sub.add_parser("paper", help="reproduce every scenario of the paper and compare with its statements",
@@ -239,6 +247,7 @@ def build_parser() -> argparse.ArgumentParser:
     pp.add_argument("--only", nargs="+", metavar="NAME", help="run only these scenarios")
     pp.add_argument("--workers", type=int, default=2, help="parallel processes (default: %(default)s)")
     _overwrite_args(pp)
+    _cache_args(pp)
     pp.set_defaults(func=cmd_paper)
 
     w = sub.add_parser("sweep", help="run a parameter sweep (parallel, resumable) and write its table",
@@ -253,6 +262,7 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("--retry-failed", action="store_true", help="rerun cases recorded as failed")
     w.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a key of the base scene")
     _resume_args(w)
+    _cache_args(w)
     w.set_defaults(func=cmd_sweep)
 
     f = sub.add_parser("fit", help="rank a catalogue of lenses on one eye and write a report",
@@ -266,6 +276,7 @@ def build_parser() -> argparse.ArgumentParser:
     f.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a key of the eye scene, "
                    "e.g. --set eye.model=rigid")
     _resume_args(f)
+    _cache_args(f)
     f.set_defaults(func=cmd_fit)
 
     s = sub.add_parser("scene", help="print the scene-key reference, or validate scene files")
@@ -281,6 +292,11 @@ def _overwrite_args(p, converged=False):
         p.add_argument("--replace-converged", action="store_true",
                        help="with --overwrite: let a result that did not converge replace a converged one "
                             "(else it is written to <out>.not-converged)")
+
+
+def _cache_args(p):
+    p.add_argument("--no-cache", action="store_true", help="build meshes with gmsh, not from the "
+                   "persistent mesh cache (docs/cache.md; also EYELENS_NO_CACHE=1)")
 
 
 def _resume_args(p):
@@ -307,6 +323,10 @@ def _parallel_args(p):
 
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
+    if getattr(args, "no_cache", False):
+        from .meshing.cache import OFF_ENV
+
+        os.environ[OFF_ENV] = "1"  # this process and the workers it starts
     try:
         return args.func(args)
     except ParameterError as e:

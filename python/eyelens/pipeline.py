@@ -145,9 +145,23 @@ def mesh_key(scene: Scene) -> tuple:
     return (scene.geometry.eye,) + tuple(scene[k] for k in MESH_KEYS)
 
 
-def mesh_for(scene) -> "Mesh":  # noqa: F821
-    """The mesh that :func:`solve` solves the scene on (every mesh key), from the same cache."""
-    return _mesh(*mesh_key(as_scene(scene)))
+def mesh_for(scene, *, cache: bool = True) -> "Mesh":  # noqa: F821
+    """The mesh that :func:`solve` solves the scene on (every mesh key), from the same caches
+    (``cache=False``: not from the disk cache, docs/cache.md)."""
+    with _disk_cache(cache):
+        return _mesh(*mesh_key(as_scene(scene)))
+
+
+@contextmanager
+def _disk_cache(on: bool):
+    """The persistent mesh cache on (unless EYELENS_NO_CACHE) or off for this call."""
+    if on:
+        yield
+        return
+    from .meshing.cache import disabled
+
+    with disabled():
+        yield
 
 
 def eye_model_key(scene: Scene) -> tuple:
@@ -156,7 +170,7 @@ def eye_model_key(scene: Scene) -> tuple:
 
 
 def _build_mesh(eye_shape, size, surface_size, interior_size, lens_zone, growth, curved):
-    from .meshing import mesh_eye
+    from .meshing.cache import mesh_eye  # the persistent cache, then gmsh (docs/cache.md)
 
     return mesh_eye(eye_shape, size=size, surface_size=surface_size, interior_size=interior_size,
                     lens_zone=lens_zone, growth=growth, curved=curved)
@@ -225,8 +239,11 @@ class _Plan:
         return (*self.cores, self.v["lens.E"], self.v["lens.nu"], list(grid), lens_options(self.v))
 
 
-def solve(scene=None, *, progress=None) -> Result:
+def solve(scene=None, *, progress=None, cache: bool = True) -> Result:
     """Solve a scene (a :class:`Scene`, a dict, a TOML path, or None for the baseline).
+
+    ``cache=False``: a mesh not yet in this process is built by gmsh, not read from (nor written
+    to) the persistent mesh cache (docs/cache.md; also ``EYELENS_NO_CACHE=1``).
 
     ``progress(n, du, dp)`` is called after every coupling iteration, on the calling thread. Raises
     :class:`~eyelens.errors.SolverError` when the lens cannot conform to the eye at all;
@@ -243,7 +260,8 @@ def solve(scene=None, *, progress=None) -> Result:
     plan, st = _Plan(as_scene(scene)), Stages()             # scene, geometry
     if plan.rigid:
         return _solve_rigid(plan, st)
-    mesh, mesh_numbers = _mesh_stage(plan, st)              # meshing, mesh
+    with _disk_cache(cache):
+        mesh, mesh_numbers = _mesh_stage(plan, st)          # meshing, mesh
     model = _eye_stage(plan, st)                            # eye (assembly, factorization)
     sol = _couple(plan, model, progress, st)                # _core coupling
     eye_out = post.eye_outputs(model, mesh, np.asarray(sol.u), plan.geo.eye, plan.v, st)  # post (via eye)
