@@ -63,6 +63,7 @@ SAMPLES = {
     "output.strip_step": (0.005, {}),
     "output.fields": (False, {}),
     "output.vtu": (False, {}),
+    "output.npz_compress": (True, {}),
     "output.figures": (False, {}),
 }
 

@@ -94,7 +94,10 @@ class Result:
         _write_csv(d / "lens_profile.csv", self.lens, "s")
         _write_csv(d / "surface_profile.csv", self.surface, "r")
         arrays = {f"{g}/{k}": np.asarray(v) for g in GROUPS for k, v in getattr(self, g).items()}
-        np.savez_compressed(d / "result.npz", **arrays)
+        from .scene import default
+
+        compress = self.scene.get("output", {}).get("npz_compress", default("output.npz_compress"))
+        (np.savez_compressed if compress else np.savez)(d / "result.npz", **arrays)
         if vtu and "points" in self.fields:
             self.to_meshio().write(d / "fields.vtu")
 

@@ -157,6 +157,7 @@ KEYS = [
     Key("output.strip_step", None, "cm", "spacing of the strip's foot points in r, up to 1 cm (its depths are 0.002 cm apart; default from accuracy)", _opt_num(1e-4, 0.05)),
     Key("output.fields", True, "-", "keep the fields on the mesh in the result (NPZ)", _bool),
     Key("output.vtu", True, "-", "write a VTU of the fields for ParaView (needs output.fields)", _bool),
+    Key("output.npz_compress", False, "-", "compress result.npz (at the balanced preset 16 % smaller and 0.07 s to write instead of 0.005 s)", _bool),
     Key("output.figures", True, "-", "draw the paper's figures \"standard\" and \"stresses\" when saving", _bool),
 ]
 KEYS_BY_NAME = {k.name: k for k in KEYS}

@@ -42,8 +42,8 @@ FORMAT = 1
 DIR_ENV = "EYELENS_CACHE_DIR"
 OFF_ENV = "EYELENS_NO_CACHE"
 MAX_MB_ENV = "EYELENS_CACHE_MAX_MB"
-#: Default bound of the entries' total size [MiB]: a balanced mesh takes 0.5 MiB, a
-#: 200k-dof mesh ~10 MiB, so this holds hundreds of meshes and is small next to a disk.
+#: Default bound of the entries' total size [MiB]: a balanced mesh takes 0.44 MB, a
+#: 170k-dof mesh 3.4 MB, so this holds hundreds of meshes and is small next to a disk.
 MAX_MB = 256
 _MAGIC = b"eyelens-mesh-cache %d\n" % FORMAT
 _ENTRY_RE = re.compile(r"^mesh-v(\d+)-[0-9a-f]{64}\.bin$")
