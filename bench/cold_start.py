@@ -1,7 +1,8 @@
 """The cold path: one scene in a new process, against the floor of its own solve.
 
 Interleaved in one run and repeated (``--repeat``), each measurement in a new Python process
-(MPLBACKEND=Agg, the machine's load as it is), on the balanced baseline with its default outputs:
+(MPLBACKEND=Agg, the machine's load as it is), on the baseline with the default outputs, at the
+balanced and the fast preset (``--presets``):
 
 * (a) the lower bound, from the core's own timings of (b): analysis + numeric factorization,
   the triangular solves of the coupling and the lens solves;
@@ -40,14 +41,14 @@ import json, sys, time
 t0 = time.perf_counter()
 import eyelens
 t1 = time.perf_counter()
-r = eyelens.solve()
+r = eyelens.solve({"accuracy": sys.argv[1]})
 t2 = time.perf_counter()
-w = eyelens.solve({"lens": {"E": 0.45}})
+w = eyelens.solve({"accuracy": sys.argv[1], "lens": {"E": 0.45}})
 t3 = time.perf_counter()
 print(json.dumps({"import_s": t1 - t0, "solve_s": t2 - t1, "warm_s": t3 - t2, "stages": r.summary["stages_s"],
                   "gmsh": "gmsh" in sys.modules, "n_dofs": r["n_dofs"]}))
 """
-SOLVE_ONLY = "import eyelens; eyelens.solve()"
+SOLVE_ONLY = "import sys, eyelens; eyelens.solve({'accuracy': sys.argv[1]})"
 
 
 def env(cache: Path) -> dict:
@@ -61,8 +62,8 @@ def wall(args, cache: Path) -> float:
     return time.perf_counter() - t0
 
 
-def child(cache: Path) -> dict:
-    out = subprocess.run([sys.executable, "-c", CHILD], env=env(cache), check=True, capture_output=True, text=True)
+def child(cache: Path, accuracy: str) -> dict:
+    out = subprocess.run([sys.executable, "-c", CHILD, accuracy], env=env(cache), check=True, capture_output=True, text=True)
     return json.loads(out.stdout.splitlines()[-1])
 
 
@@ -71,28 +72,35 @@ def lower_bound(stages: dict) -> float:
     return stages["factorization"] + stages["eye_solve"] + stages["lens"]
 
 
-def one_round(tmp: Path, warm_cache: Path, k: int) -> dict:
+def one_round(tmp: Path, warm_cache: Path, k: int, accuracy: str) -> dict:
     """Every measurement once, in an order rotated by k (so no measurement always runs first)."""
-    first = tmp / f"empty-{k}"
+    first = tmp / f"empty-{accuracy}-{k}"
+    run = ["-m", "eyelens.cli", "run", "--quiet", "--accuracy", accuracy, "--out"]
     jobs = {
-        "cached": lambda: child(warm_cache),
-        "first": lambda: child(first),
-        "run": lambda: wall(["-m", "eyelens.cli", "run", "--quiet", "--out", str(tmp / f"run-{k}")], warm_cache),
-        "run_nofig": lambda: wall(["-m", "eyelens.cli", "run", "--quiet", "--set", "output.figures=false",
-                                   "--out", str(tmp / f"nofig-{k}")], warm_cache),
-        "solve_process": lambda: wall(["-c", SOLVE_ONLY], warm_cache),
+        "cached": lambda: child(warm_cache, accuracy),
+        "first": lambda: child(first, accuracy),
+        "run": lambda: wall([*run, str(tmp / f"run-{accuracy}-{k}")], warm_cache),
+        "run_nofig": lambda: wall([*run, str(tmp / f"nofig-{accuracy}-{k}"), "--set", "output.figures=false"],
+                                  warm_cache),
+        "solve_process": lambda: wall(["-c", SOLVE_ONLY, accuracy], warm_cache),
     }
     names = list(jobs)
     names = names[k % len(names):] + names[:k % len(names)]
     return {n: jobs[n]() for n in names}
 
 
-def measure(repeat: int) -> list[dict]:
+def measure(repeat: int, presets) -> dict[str, list[dict]]:
+    """Rounds of every preset, interleaved: round k of each preset before round k + 1 of any."""
+    out = {p: [] for p in presets}
     with tempfile.TemporaryDirectory(prefix="eyelens-cold-") as d:
         tmp = Path(d)
         warm_cache = tmp / "cache"
-        child(warm_cache)  # fills the cache with the baseline mesh
-        return [one_round(tmp, warm_cache, k) for k in range(repeat)]
+        for p in presets:
+            child(warm_cache, p)  # fills the cache with the baseline mesh of the preset
+        for k in range(repeat):
+            for p in presets:
+                out[p].append(one_round(tmp, warm_cache, k, p))
+    return out
 
 
 def summarize(rounds: list[dict]) -> dict:
@@ -121,11 +129,8 @@ def fmt(xs, digits=3) -> tuple[str, str]:
     return f"{min(xs):.{digits}f}", f"{statistics.median(xs):.{digits}f}"
 
 
-def table(s: dict, repeat: int) -> str:
-    out = [f"# Cold start ({repeat} interleaved rounds, each measurement in a new process)", "",
-           f"Balanced baseline ({s['n_dofs']:,} dofs), default outputs; {platform.node()}, "
-           f"{os.cpu_count()} cores shared with other work, so the medians carry the load; "
-           "`PYTHONPATH=python python bench/cold_start.py`.", "",
+def table(s: dict, preset: str) -> str:
+    out = [f"## {preset} preset, baseline ({s['n_dofs']:,} dofs)", "",
            "| measurement | min [s] | median [s] |", "|---|---:|---:|"]
     out += [f"| {name} | {' | '.join(fmt(xs))} |" for name, xs in s["rows"].items()]
     out += ["", "| ratio | min | median | target |", "|---|---:|---:|---:|"]
@@ -136,16 +141,25 @@ def table(s: dict, repeat: int) -> str:
             "| stage | " + " | ".join(STAGES) + " |", "|---|" + "---:|" * len(STAGES)]
     for label, st in (("(b) cached mesh", s["stages"]), ("(c) first geometry", s["stages_first"])):
         out.append(f"| {label} | " + " | ".join(f"{statistics.median(st[k]):.4f}" for k in STAGES) + " |")
-    out += ["", f"gmsh imported on a cache hit: {'yes' if s['gmsh_on_hit'] else 'no'}."]
+    out += ["", f"gmsh imported on a cache hit: {'yes' if s['gmsh_on_hit'] else 'no'}.", ""]
     return "\n".join(out) + "\n"
+
+
+def document(results: dict, repeat: int) -> str:
+    head = [f"# Cold start: {repeat} interleaved rounds, each measurement in a new process", "",
+            f"Default outputs of each preset; {os.cpu_count()} cores shared with other work (the medians "
+            f"carry the load, the minima are the nearest to an idle machine); Python {platform.python_version()}; "
+            "`PYTHONPATH=python python bench/cold_start.py`.", ""]
+    return "\n".join(head) + "\n" + "\n".join(table(summarize(r), p) for p, r in results.items())
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument("--presets", nargs="+", default=["balanced", "fast"])
     ap.add_argument("--out", default=str(BENCH / "results" / "cold_start.md"))
     a = ap.parse_args()
-    text = table(summarize(measure(a.repeat)), a.repeat)
+    text = document(measure(a.repeat, a.presets), a.repeat)
     print(text)
     Path(a.out).write_text(text)
 

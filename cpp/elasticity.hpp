@@ -97,6 +97,11 @@ public:
     double analysis_seconds() const;         // fill-reducing ordering + symbolic factorization (once)
     double factorization_seconds() const;    // last numeric factorization
     double solve_seconds() const;            // last call of solve() on this solver
+    // CHOLMOD's method: simplicial LL' below kSimplicialBelowDofs free unknowns, supernodal from
+    // there (measured in bench/results/cold_start.md: simplicial is 1.1-2x faster below ~10k dofs
+    // with reference BLAS and OpenBLAS alike; supernodal 1.2-3x faster from ~50k dofs).
+    static constexpr int kSimplicialBelowDofs = 10000;
+    bool simplicial() const { return n_dofs() < kSimplicialBelowDofs; }
     const PointLocator& locator() const;     // built on first use
 
 private:

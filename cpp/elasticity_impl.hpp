@@ -53,7 +53,7 @@ struct EyeSolver::System {
     // Eigen's solve() hands CHOLMOD the one cholmod_common that llt owns, and CHOLMOD writes it
     // (status, memory counters, workspace) on every call: it is not safe for concurrent calls.
     std::mutex mutex;
-    Eigen::CholmodSupernodalLLT<Eigen::SparseMatrix<double>, Eigen::Lower> llt;
+    Eigen::CholmodDecomposition<Eigen::SparseMatrix<double>, Eigen::Lower> llt;  // LL', mode by size
     bool analyzed = false, factorized = false;
     double t_analyze = 0, t_factor = 0;
 

@@ -1,5 +1,6 @@
-// The factorization of the matrix on the free dofs (CHOLMOD supernodal Cholesky, analysed once,
-// lazily on the first solve) and the solves, one lock per matrix around CHOLMOD.
+// The factorization of the matrix on the free dofs (CHOLMOD Cholesky LL', simplicial or
+// supernodal by size, analysed once, lazily on the first solve) and the solves, one lock per
+// matrix around CHOLMOD.
 #include <stdexcept>
 #include <string>
 
@@ -13,6 +14,9 @@ void EyeSolver::System::factorize() {
     const auto t0 = Clock::now();
     llt.cholmod().print = 0;  // CHOLMOD reports failures through info(), we throw below
     if (!analyzed) {
+        // Below the threshold the supernodes are too small for dense BLAS kernels to pay off.
+        llt.setMode(K.rows() < EyeSolver::kSimplicialBelowDofs ? Eigen::CholmodSimplicialLLt
+                                                               : Eigen::CholmodSupernodalLLt);
         llt.analyzePattern(K);
         analyzed = true;
         t_analyze = seconds_since(t0);

@@ -1,8 +1,10 @@
 """The scripts in examples/ run as a user would run them and give their golden numbers.
 
-Golden values are this code's own answers, quoted to 7 digits. The tolerance, 1e-6 relative,
-sits far above the run-to-run and platform noise (the coupling stops at relative changes of
-1e-6 / 1e-4 for balanced / fast, and a rerun is bit-identical here) and far below any change
+Golden values are this code's own answers, quoted to 7 digits. The tolerance, 5e-6 relative,
+sits above the run-to-run and platform noise (the coupling stops at relative changes of
+1e-6 / 1e-4 for balanced / fast, and a rerun is bit-identical here; a round-off change of the
+eye solves, 1e-13 relative from another BLAS or CHOLMOD method, moves the fast preset's numbers
+by up to 1.4e-6 through the lens ODE's adaptive steps at rtol 1e-7) and far below any change
 of the model or the discretization (the presets' own errors are 5e-4 to 5e-3), so a test
 fails when the numbers move, not when the machine does.
 """
@@ -14,7 +16,7 @@ from pathlib import Path
 import pytest
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
-REL = 1e-6
+REL = 5e-6
 
 
 def _example(name):

@@ -147,6 +147,23 @@ TEST(EyeSolver, HydrostaticPatchTestOnStraightCurvedAndAnnulusMeshes) {
             }
 }
 
+// CHOLMOD's method changes at kSimplicialBelowDofs: both sides reproduce the patch test.
+TEST(EyeSolver, SimplicialBelowAndSupernodalAboveTheThresholdBothExact) {
+    const double P = 2.5e-5, E = 0.2, nu = 0.45;
+    bool seen[2] = {false, false};
+    for (int n : {34, 36}) {  // 9,384 and 10,512 free dofs
+        EyeSolver eye(mesh_of(curved, n), nu);
+        eye.set_modulus(E);
+        EXPECT_EQ(eye.simplicial(), eye.n_dofs() < EyeSolver::kSimplicialBelowDofs);
+        seen[eye.simplicial()] = true;
+        const Eigen::MatrixX2d u = eye.solve(uniform_load(eye, P));
+        const Eigen::MatrixX2d exact = (-P * (1 - 2 * nu) / E) * eye.mesh().points;
+        // Round-off of a solve with ~1e4 unknowns on 1e-5 values (as the patch test above).
+        EXPECT_LT(max_abs(u - exact), 1e-11 * max_abs(exact)) << n;
+    }
+    EXPECT_TRUE(seen[0] && seen[1]);
+}
+
 TEST(EyeSolver, MatrixSymmetricPositiveDefiniteAndScaledByE) {
     EyeSolver eye(square_mesh(4, curved), 0.49);
     eye.set_modulus(0.7);
