@@ -52,7 +52,12 @@ SOLVE_ONLY = "import sys, eyelens; eyelens.solve({'accuracy': sys.argv[1]})"
 
 
 def env(cache: Path) -> dict:
-    return {**os.environ, "PYTHONPATH": str(SRC), "EYELENS_CACHE_DIR": str(cache), "MPLBACKEND": "Agg"}
+    """As a user's process: bytecode cached (in a folder of this run, not beside the sources)."""
+    e = {**os.environ, "PYTHONPATH": str(SRC), "EYELENS_CACHE_DIR": str(cache), "MPLBACKEND": "Agg",
+         "PYTHONPYCACHEPREFIX": str(cache.parent / "pycache")}
+    e.pop("PYTHONDONTWRITEBYTECODE", None)
+    e.pop("EYELENS_NO_CACHE", None)
+    return e
 
 
 def wall(args, cache: Path) -> float:
@@ -96,7 +101,9 @@ def measure(repeat: int, presets) -> dict[str, list[dict]]:
         tmp = Path(d)
         warm_cache = tmp / "cache"
         for p in presets:
-            child(warm_cache, p)  # fills the cache with the baseline mesh of the preset
+            child(warm_cache, p)  # fills the mesh cache with the preset's baseline mesh
+            wall(["-m", "eyelens.cli", "run", "--quiet", "--accuracy", p, "--out", str(tmp / f"warm-{p}")],
+                 warm_cache)      # and the bytecode cache with every module a run imports
         for k in range(repeat):
             for p in presets:
                 out[p].append(one_round(tmp, warm_cache, k, p))

@@ -269,3 +269,9 @@ def test_processes_filling_the_cache_at_once(folder):
         hit = cache.load(cache.key_of(e, {**_sizes_of(e, float(s)), "curved": True}))
         assert hit is not None
         _same(hit, mesh_eye(e, float(s)))
+
+
+def test_the_gmsh_version_in_the_key_is_the_installed_one():
+    from importlib import metadata
+
+    assert cache._gmsh_version() == metadata.version("gmsh")

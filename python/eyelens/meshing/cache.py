@@ -26,10 +26,10 @@ import json
 import os
 import re
 import secrets
+import sys
 import threading
 import time
 import warnings
-from importlib import metadata
 from pathlib import Path
 
 import numpy as np
@@ -103,11 +103,17 @@ def _meshing_code_sum() -> str:
     return _code_sum
 
 
+_gmsh = []
+
+
 def _gmsh_version() -> str | None:
-    try:
-        return metadata.version("gmsh")  # without importing gmsh
-    except metadata.PackageNotFoundError:
-        return None
+    """gmsh's version from the name of its installed ``gmsh-<version>.dist-info`` (the wheel
+    standard), without importing gmsh or importlib.metadata (20-150 ms on a cold start)."""
+    if not _gmsh:
+        found = (p.name[len("gmsh-"):-len(".dist-info")] for d in sys.path if d
+                 for p in Path(d).glob("gmsh-*.dist-info"))
+        _gmsh.append(next(found, None))
+    return _gmsh[0]
 
 
 def key_of(eye, mesh_values: dict) -> str:
