@@ -98,8 +98,8 @@ public:
     double factorization_seconds() const;    // last numeric factorization
     double solve_seconds() const;            // last call of solve() on this solver
     // CHOLMOD's method: simplicial LL' below kSimplicialBelowDofs free unknowns, supernodal from
-    // there (measured in bench/results/cold_start.md: simplicial is 1.1-2x faster below ~10k dofs
-    // with reference BLAS and OpenBLAS alike; supernodal 1.2-3x faster from ~50k dofs).
+    // there (bench/results/cholmod_methods.md: simplicial is faster up to ~6k dofs with reference
+    // BLAS and OpenBLAS alike, the two cross over at 6k-10k, supernodal is 2-4x faster at 170k+).
     static constexpr int kSimplicialBelowDofs = 10000;
     bool simplicial() const { return n_dofs() < kSimplicialBelowDofs; }
     const PointLocator& locator() const;     // built on first use
