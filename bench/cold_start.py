@@ -120,11 +120,18 @@ def summarize(rounds: list[dict]) -> dict:
         "(e') `eyelens run` process, `output.figures = false`": [r["run_nofig"] for r in rounds],
         "(f) process: import eyelens + solve": [r["solve_process"] for r in rounds],
     }
-    ratios = {
-        "(b) / (a)": ([r["cached"]["solve_s"] / lower_bound(r["cached"]["stages"]) for r in rounds], 1.5),
-        "(c) / (a)": ([r["first"]["solve_s"] / lower_bound(r["first"]["stages"]) for r in rounds], 2.5),
-        "(e) / (f)": ([r["run"] / r["solve_process"] for r in rounds], 2.0),
-        "(e') / (f)": ([r["run_nofig"] / r["solve_process"] for r in rounds], 1.2),
+    rows["(b) minus its stages: imports and set-up inside the first solve"] = [
+        r["cached"]["solve_s"] - sum(r["cached"]["stages"].values()) for r in rounds]
+    a = rows["(a) lower bound: analysis + factorization + triangular solves + lens"]
+    ratios = {  # (per-round ratios, numerator, denominator, target)
+        "(b) / (a)": ([r["cached"]["solve_s"] / lower_bound(r["cached"]["stages"]) for r in rounds],
+                      rows["(b) cold in-process solve, cached mesh"], a, 1.5),
+        "(c) / (a)": ([r["first"]["solve_s"] / lower_bound(r["first"]["stages"]) for r in rounds],
+                      rows["(c) cold in-process solve, geometry seen for the first time"], a, 2.5),
+        "(e) / (f)": ([r["run"] / r["solve_process"] for r in rounds], [r["run"] for r in rounds],
+                      [r["solve_process"] for r in rounds], 2.0),
+        "(e') / (f)": ([r["run_nofig"] / r["solve_process"] for r in rounds], [r["run_nofig"] for r in rounds],
+                       [r["solve_process"] for r in rounds], 1.2),
     }
     stages = {s: [r["cached"]["stages"][s] for r in rounds] for s in STAGES}
     stages_first = {s: [r["first"]["stages"][s] for r in rounds] for s in STAGES}
@@ -140,10 +147,10 @@ def table(s: dict, preset: str) -> str:
     out = [f"## {preset} preset, baseline ({s['n_dofs']:,} dofs)", "",
            "| measurement | min [s] | median [s] |", "|---|---:|---:|"]
     out += [f"| {name} | {' | '.join(fmt(xs))} |" for name, xs in s["rows"].items()]
-    out += ["", "| ratio | min | median | target |", "|---|---:|---:|---:|"]
-    for name, (xs, target) in s["ratios"].items():
+    out += ["", "| ratio | min / min | per round: min | per round: median | target |", "|---|---:|---:|---:|---:|"]
+    for name, (xs, num, den, target) in s["ratios"].items():
         mn, md = fmt(xs, 2)
-        out.append(f"| {name} | {mn} | {md} | <= {target:g} |")
+        out.append(f"| {name} | {min(num) / min(den):.2f} | {mn} | {md} | <= {target:g} |")
     out += ["", "Stages of (b) and (c) (`summary.stages_s`, median [s]):", "",
             "| stage | " + " | ".join(STAGES) + " |", "|---|" + "---:|" * len(STAGES)]
     for label, st in (("(b) cached mesh", s["stages"]), ("(c) first geometry", s["stages_first"])):
@@ -153,10 +160,12 @@ def table(s: dict, preset: str) -> str:
 
 
 def document(results: dict, repeat: int) -> str:
+    load = os.getloadavg()[0]
     head = [f"# Cold start: {repeat} interleaved rounds, each measurement in a new process", "",
-            f"Default outputs of each preset; {os.cpu_count()} cores shared with other work (the medians "
-            f"carry the load, the minima are the nearest to an idle machine); Python {platform.python_version()}; "
-            "`PYTHONPATH=python python bench/cold_start.py`.", ""]
+            f"Default outputs of each preset; {os.cpu_count()} cores shared with other work (load average "
+            f"{load:.1f} at the end; the medians carry the load, the minima are the nearest to an idle machine, "
+            "and a ratio of two minima is steadier than the ratio within a round, whose two processes may meet "
+            f"different loads); Python {platform.python_version()}; `PYTHONPATH=python python bench/cold_start.py`.", ""]
     return "\n".join(head) + "\n" + "\n".join(table(summarize(r), p) for p, r in results.items())
 
 
