@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 from eyelens import geometry, pipeline
+from eyelens.errors import ParameterError
 from eyelens.meshing import cache, mesh_eye
 
 COARSE = 0.03       # the fast preset's size: gmsh takes ~0.05 s
@@ -155,10 +156,26 @@ def test_a_store_beyond_the_bound_evicts_and_an_entry_larger_than_it_is_not_writ
     assert _entries(folder) == [p]
 
 
-@pytest.mark.parametrize("value", ["abc", "nan", "-1"])
-def test_a_bad_bound_in_the_environment_is_the_default_or_nothing(monkeypatch, value):
+@pytest.mark.parametrize("value", ["abc", "nan", "-1", "inf", ""])
+def test_a_bad_bound_in_the_environment_is_one_line(monkeypatch, value):
     monkeypatch.setenv(cache.MAX_MB_ENV, value)
-    assert cache.max_bytes() in (cache.MAX_MB * 2**20, 0)
+    with pytest.raises(ParameterError, match=rf"^EYELENS_CACHE_MAX_MB = '{value}': expected a number of MiB >= 0"):
+        cache.max_bytes()
+
+
+def test_the_bound_from_the_environment(monkeypatch):
+    monkeypatch.delenv(cache.MAX_MB_ENV, raising=False)
+    assert cache.max_bytes() == cache.MAX_MB * 2**20
+    monkeypatch.setenv(cache.MAX_MB_ENV, "0.5")
+    assert cache.max_bytes() == 2**19
+
+
+@pytest.mark.parametrize("value", ["no", 0, None])
+def test_the_cache_keyword_is_a_bool(value):
+    with pytest.raises(ParameterError, match=r"^cache = .*: expected True or False$"):
+        pipeline.solve({"eye": {"model": "rigid"}}, cache=value)   # checked before any work
+    with pytest.raises(ParameterError, match=r"^cache = .*: expected True or False$"):
+        pipeline.mesh_for({"accuracy": "fast"}, cache=value)
 
 
 def test_stale_temporary_files_of_dead_writers_are_removed_live_ones_kept(folder):
@@ -275,3 +292,12 @@ def test_the_gmsh_version_in_the_key_is_the_installed_one():
     from importlib import metadata
 
     assert cache._gmsh_version() == metadata.version("gmsh")
+
+
+@pytest.mark.parametrize("argv", [["run"], ["geometry"], ["paper"], ["sweep", "s.toml"],
+                                  ["fit", "--eye", "average", "--lenses", "c.toml"]])
+def test_every_command_that_meshes_takes_no_cache(argv):
+    from eyelens import cli
+
+    assert cli.build_parser().parse_args([*argv, "--no-cache"]).no_cache is True
+    assert cli.build_parser().parse_args(argv).no_cache is False

@@ -152,10 +152,16 @@ def mesh_for(scene, *, cache: bool = True) -> "Mesh":  # noqa: F821
         return _mesh(*mesh_key(as_scene(scene)))
 
 
+def _cache_flag(on) -> bool:
+    if not isinstance(on, bool):
+        raise ParameterError(f"cache = {on!r}: expected True or False")
+    return on
+
+
 @contextmanager
 def _disk_cache(on: bool):
     """The persistent mesh cache on (unless EYELENS_NO_CACHE) or off for this call."""
-    if on:
+    if _cache_flag(on):
         yield
         return
     from .meshing.cache import disabled
@@ -257,6 +263,7 @@ def solve(scene=None, *, progress=None, cache: bool = True) -> Result:
     stages release the GIL, so threads overlap there; solves on one factorization take turns
     only in its triangular solves.
     """
+    _cache_flag(cache)
     plan, st = _Plan(as_scene(scene)), Stages()             # scene, geometry
     if plan.rigid:
         return _solve_rigid(plan, st)

@@ -23,6 +23,7 @@ import dataclasses
 import hashlib
 import io
 import json
+import math
 import os
 import re
 import secrets
@@ -35,6 +36,7 @@ from pathlib import Path
 import numpy as np
 
 from .._version import __version__
+from ..errors import ParameterError
 from ..mesh import Mesh
 from .sizes import _check_cost, _check_sizes
 
@@ -69,12 +71,17 @@ def enabled() -> bool:
 
 
 def max_bytes() -> int:
-    """The bound of the entries' total size, from EYELENS_CACHE_MAX_MB (a bad value: the default)."""
+    """The bound of the entries' total size, from EYELENS_CACHE_MAX_MB [MiB] or the default."""
+    env = os.environ.get(MAX_MB_ENV)
+    if env is None:
+        return MAX_MB * 2**20
     try:
-        mb = float(os.environ.get(MAX_MB_ENV, MAX_MB))
+        mb = float(env)
     except ValueError:
-        mb = MAX_MB
-    return int(max(mb, 0.0) * 2**20) if np.isfinite(mb) else MAX_MB * 2**20
+        mb = math.nan
+    if not (math.isfinite(mb) and mb >= 0):
+        raise ParameterError(f"{MAX_MB_ENV} = {env!r}: expected a number of MiB >= 0 (0 keeps no meshes)")
+    return int(mb * 2**20)
 
 
 class disabled:
