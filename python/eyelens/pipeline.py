@@ -269,7 +269,7 @@ def solve(scene=None, *, progress=None, cache: bool = True) -> Result:
         return _solve_rigid(plan, st)
     with _disk_cache(cache):
         mesh, mesh_numbers = _mesh_stage(plan, st)          # meshing, mesh
-    model = _eye_stage(plan, st)                            # eye (assembly, factorization)
+        model = _eye_stage(plan, st)                        # eye (assembly, factorization)
     sol = _couple(plan, model, progress, st)                # _core coupling
     eye_out = post.eye_outputs(model, mesh, np.asarray(sol.u), plan.geo.eye, plan.v, st)  # post (via eye)
     with st("output"):
