@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import contextvars
 import dataclasses
+import functools
 import hashlib
 import io
 import json
@@ -95,32 +96,23 @@ class disabled:
 
 
 # -- the key -----------------------------------------------------------------------------------
-_code_sum = None
-
-
+@functools.cache
 def _meshing_code_sum() -> str:
     """SHA-256 of the source of the mesher (this package and mesh.py), read once per process."""
-    global _code_sum
-    if _code_sum is None:
-        here = Path(__file__).resolve().parent
-        h = hashlib.sha256()
-        for p in sorted(here.glob("*.py")) + [here.parent / "mesh.py"]:
-            h.update(p.name.encode() + b"\0" + p.read_bytes())
-        _code_sum = h.hexdigest()
-    return _code_sum
+    here = Path(__file__).resolve().parent
+    h = hashlib.sha256()
+    for p in sorted(here.glob("*.py")) + [here.parent / "mesh.py"]:
+        h.update(p.name.encode() + b"\0" + p.read_bytes())
+    return h.hexdigest()
 
 
-_gmsh = []
-
-
+@functools.cache
 def _gmsh_version() -> str | None:
     """gmsh's version from the name of its installed ``gmsh-<version>.dist-info`` (the wheel
     standard), without importing gmsh or importlib.metadata (20-150 ms on a cold start)."""
-    if not _gmsh:
-        found = (p.name[len("gmsh-"):-len(".dist-info")] for d in sys.path if d
-                 for p in Path(d).glob("gmsh-*.dist-info"))
-        _gmsh.append(next(found, None))
-    return _gmsh[0]
+    found = (p.name[len("gmsh-"):-len(".dist-info")] for d in sys.path if d
+             for p in Path(d).glob("gmsh-*.dist-info"))
+    return next(found, None)
 
 
 def key_of(eye, mesh_values: dict) -> str:
