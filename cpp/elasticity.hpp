@@ -97,6 +97,11 @@ public:
     double analysis_seconds() const;         // fill-reducing ordering + symbolic factorization (once)
     double factorization_seconds() const;    // last numeric factorization
     double solve_seconds() const;            // last call of solve() on this solver
+    // CHOLMOD's method: simplicial LL' below kSimplicialBelowDofs free unknowns, supernodal from
+    // there (bench/results/cholmod_methods.md: simplicial is faster up to ~6k dofs with reference
+    // BLAS and OpenBLAS alike, the two cross over at 6k-10k, supernodal is 2-4x faster at 170k+).
+    static constexpr int kSimplicialBelowDofs = 10000;
+    bool simplicial() const { return n_dofs() < kSimplicialBelowDofs; }
     const PointLocator& locator() const;     // built on first use
 
 private:

@@ -145,9 +145,29 @@ def mesh_key(scene: Scene) -> tuple:
     return (scene.geometry.eye,) + tuple(scene[k] for k in MESH_KEYS)
 
 
-def mesh_for(scene) -> "Mesh":  # noqa: F821
-    """The mesh that :func:`solve` solves the scene on (every mesh key), from the same cache."""
-    return _mesh(*mesh_key(as_scene(scene)))
+def mesh_for(scene, *, cache: bool = True) -> "Mesh":  # noqa: F821
+    """The mesh that :func:`solve` solves the scene on (every mesh key), from the same caches
+    (``cache=False``: not from the disk cache, docs/cache.md)."""
+    with _disk_cache(cache):
+        return _mesh(*mesh_key(as_scene(scene)))
+
+
+def _cache_flag(on) -> bool:
+    if not isinstance(on, bool):
+        raise ParameterError(f"cache = {on!r}: expected True or False")
+    return on
+
+
+@contextmanager
+def _disk_cache(on: bool):
+    """The persistent mesh cache on (unless EYELENS_NO_CACHE) or off for this call."""
+    if _cache_flag(on):
+        yield
+        return
+    from .meshing.cache import disabled
+
+    with disabled():
+        yield
 
 
 def eye_model_key(scene: Scene) -> tuple:
@@ -156,7 +176,7 @@ def eye_model_key(scene: Scene) -> tuple:
 
 
 def _build_mesh(eye_shape, size, surface_size, interior_size, lens_zone, growth, curved):
-    from .meshing import mesh_eye
+    from .meshing.cache import mesh_eye  # the persistent cache, then gmsh (docs/cache.md)
 
     return mesh_eye(eye_shape, size=size, surface_size=surface_size, interior_size=interior_size,
                     lens_zone=lens_zone, growth=growth, curved=curved)
@@ -225,7 +245,7 @@ class _Plan:
         return (*self.cores, self.v["lens.E"], self.v["lens.nu"], list(grid), lens_options(self.v))
 
 
-def solve(scene=None, *, progress=None) -> Result:
+def solve(scene=None, *, progress=None, cache: bool = True) -> Result:
     """Solve one scene: the lens on the eye, coupled until lens and eye agree.
 
     Parameters
@@ -239,6 +259,9 @@ def solve(scene=None, *, progress=None) -> Result:
     progress : callable, optional
         ``progress(n, du, dp)`` after coupling iteration ``n``, with the relative changes of
         the displacement and the pressure (NaN at the first), on the calling thread.
+    cache : bool, default True
+        False: a mesh not yet in this process is built by gmsh, not read from (nor written to)
+        the persistent mesh cache (docs/cache.md; also ``EYELENS_NO_CACHE=1``).
 
     Returns
     -------
@@ -278,11 +301,13 @@ def solve(scene=None, *, progress=None) -> Result:
     ...
     eyelens.errors.ParameterError: lens.E = -1...
     """
+    _cache_flag(cache)
     plan, st = _Plan(as_scene(scene)), Stages()             # scene, geometry
     if plan.rigid:
         return _solve_rigid(plan, st)
-    mesh, mesh_numbers = _mesh_stage(plan, st)              # meshing, mesh
-    model = _eye_stage(plan, st)                            # eye (assembly, factorization)
+    with _disk_cache(cache):
+        mesh, mesh_numbers = _mesh_stage(plan, st)          # meshing, mesh
+        model = _eye_stage(plan, st)                        # eye (assembly, factorization)
     sol = _couple(plan, model, progress, st)                # _core coupling
     eye_out = post.eye_outputs(model, mesh, np.asarray(sol.u), plan.geo.eye, plan.v, st)  # post (via eye)
     with st("output"):
