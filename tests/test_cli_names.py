@@ -17,7 +17,8 @@ from eyelens.errors import ParameterError
 from eyelens.paper import SCENARIOS
 from eyelens.scene import scenes_dir
 
-PACKAGE = Path(eyelens.__file__).resolve().parent
+PACKAGE = Path(eyelens.__file__).resolve().parent  # the checkout's or the installed one
+ROOT = Path(__file__).resolve().parents[1]  # the checkout: docs/ and scenes/
 RIGID = ["--quiet", "--accuracy", "fast", "--set", "eye.model=rigid", "--set", "output.figures=false"]
 
 
@@ -45,7 +46,7 @@ def test_version_names_the_package_version_and_the_core_commit(tmp_path):
 
 def test_python_dash_m_eyelens_is_the_command(tmp_path):
     p = _eyelens("scene", cwd=tmp_path)
-    assert p.returncode == 0 and p.stdout == (PACKAGE.parents[1] / "docs" / "scene.md").read_text()
+    assert p.returncode == 0 and p.stdout == (ROOT / "docs" / "scene.md").read_text()
     p = _eyelens(cwd=tmp_path)  # no command: argparse's usage, as `eyelens` alone gives
     assert p.returncode == 2 and "usage: eyelens" in p.stderr
 
@@ -110,7 +111,7 @@ def test_an_installed_package_finds_the_scenes_beside_it(tmp_path):
     """The wheel's layout (eyelens/scenes/, cpp/CMakeLists.txt installs it), away from the checkout."""
     site = tmp_path / "site"
     shutil.copytree(PACKAGE, site / "eyelens", ignore=shutil.ignore_patterns("__pycache__", "scenes"))
-    shutil.copytree(PACKAGE.parents[1] / "scenes", site / "eyelens" / "scenes")
+    shutil.copytree(ROOT / "scenes", site / "eyelens" / "scenes")
     (tmp_path / "work").mkdir()
     p = _eyelens("scene", "--list", cwd=tmp_path / "work", path=site)
     assert p.returncode == 0 and str(site / "eyelens" / "scenes") in p.stdout.splitlines()[0], p
