@@ -142,8 +142,10 @@ def cmd_paper(a):
     from . import folders
 
     folders.check_target(a.out, overwrite=a.overwrite)  # before the banner and the work
-    print(f"eyelens paper: scenarios {', '.join(a.only or paper.SCENARIOS)} -> {a.out}", file=sys.stderr)
-    paper.run(a.out, only=a.only, workers=a.workers, overwrite=a.overwrite, log=lambda m: print(m, file=sys.stderr, flush=True))
+    if not a.quiet:
+        print(f"eyelens paper: scenarios {', '.join(a.only or paper.SCENARIOS)} -> {a.out}", file=sys.stderr)
+    paper.run(a.out, only=a.only, workers=a.workers, overwrite=a.overwrite, progress=not a.quiet,
+              log=lambda m: print(m, file=sys.stderr, flush=True))
     return 0
 
 
@@ -173,10 +175,11 @@ def cmd_sweep(a):
     spec = sw.load_sweep(target, overrides=parse_set(a.set), max_cases=a.max_cases)
     out = Path(a.out or Path("out/sweeps") / target.stem)
     sw.check_out(out, spec, a.extend, a.restart)  # before the banner and a Dask cluster
-    print(f"eyelens sweep: {target} ({len(spec.cases)} cases) -> {out}", file=sys.stderr)
-    with sw.executor_for(a.dask, a.workers) as ex:
+    if not a.quiet:
+        print(f"eyelens sweep: {target} ({len(spec.cases)} cases) -> {out}", file=sys.stderr)
+    with sw.executor_for(a.dask, a.workers, shared_fs=a.dask_shared_fs) as ex:
         run = sw.run_sweep(spec, out, executor=ex, workers=a.workers, retry_failed=a.retry_failed,
-                           **_resume(a))
+                           progress=not a.quiet, **_resume(a))
     print(f"{len(run.rows)} cases ({run.computed} computed now, {run.skipped} earlier, {run.damaged} found "
           f"damaged): {run.failed} failed, {run.not_converged} not converged; table {out / 'table.csv'}")
     if a.plot:
@@ -194,9 +197,10 @@ def cmd_fit(a):
 
     plan = fit.plan_fit(a.eye, a.lenses, weights=a.weights, overrides=parse_set(a.set), max_cases=a.max_cases)
     fit.check_out(a.out, plan, a.extend, a.restart)  # before the banner and a Dask cluster
-    print(f"eyelens fit: {a.lenses} on eye {a.eye} -> {a.out}", file=sys.stderr)
-    with sw.executor_for(a.dask, a.workers) as ex:
-        rep = fit.run_fit(plan, a.out, executor=ex, workers=a.workers, **_resume(a))
+    if not a.quiet:
+        print(f"eyelens fit: {a.lenses} on eye {a.eye} -> {a.out}", file=sys.stderr)
+    with sw.executor_for(a.dask, a.workers, shared_fs=a.dask_shared_fs) as ex:
+        rep = fit.run_fit(plan, a.out, executor=ex, workers=a.workers, progress=not a.quiet, **_resume(a))
     for i, r in enumerate(rep.ranked, 1):
         print(f"  {i:2d}. {r.name:<24s} score {r.score:.3f}")
     print(f"wrote {rep.report}")
@@ -238,6 +242,7 @@ def build_parser() -> argparse.ArgumentParser:
     pp.add_argument("--out", default="out/paper", help="output folder (default: %(default)s)")
     pp.add_argument("--only", nargs="+", metavar="NAME", help="run only these scenarios")
     pp.add_argument("--workers", type=int, default=2, help="parallel processes (default: %(default)s)")
+    _quiet_arg(pp)
     _overwrite_args(pp)
     pp.set_defaults(func=cmd_paper)
 
@@ -303,6 +308,13 @@ def _parallel_args(p):
     p.add_argument("--workers", type=int, help="local worker processes, 0 = this process (default: the cores)")
     p.add_argument("--dask", metavar="ADDRESS|local", help="run on a Dask scheduler, or on a new LocalCluster "
                    "(local: processes, local-threads: threads)")
+    p.add_argument("--dask-shared-fs", action="store_true", help="with --dask: the workers see --out (a shared "
+                   "file system) and write the case folders there; else they send each case to this process")
+    _quiet_arg(p)
+
+
+def _quiet_arg(p):
+    p.add_argument("--quiet", action="store_true", help="no banner and no progress bar")
 
 
 def main(argv=None) -> int:

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 import time
+from concurrent.futures import FIRST_COMPLETED, wait
 from dataclasses import asdict
 from pathlib import Path
 
@@ -19,6 +20,7 @@ import numpy as np
 
 from . import folders
 from .pool import spawn_pool
+from .progress import above, bar, tick
 from .post import strip_average
 from .paper_rows import Row, _bool_row, _bound_row, _num_row, write_comparison
 from .scene import Scene, scenes_dir
@@ -317,25 +319,40 @@ def _run_one(name: str, out: str):
     return name, [asdict(r) for r in rows], [str(f) for f in figs], time.perf_counter() - t0
 
 
-def run(out="out/paper", only=None, workers: int = 2, log=print, overwrite: bool = False) -> list[Row]:
+def run(out="out/paper", only=None, workers: int = 2, log=print, overwrite: bool = False,
+        progress: bool = True) -> list[Row]:
     """Run the scenarios (all, or ``only``), write figures and the comparison; return the rows.
 
-    ``out`` is committed whole when every scenario is done (see :mod:`eyelens.folders`)."""
+    ``out`` is committed whole when every scenario is done (see :mod:`eyelens.folders`).
+    ``progress``: a bar of the scenarios on stderr, naming those running (the baseline alone
+    takes about 10 s); ``log`` gets a line per scenario done and the closing line."""
     with folders.staged(out, "paper", overwrite=overwrite) as stage:
-        return _run_into(stage, Path(out), only, workers, log)
+        return _run_into(stage, Path(out), only, workers, log, progress)
 
 
-def _run_into(out: Path, final: Path, only, workers, log) -> list[Row]:
+def _run_into(out: Path, final: Path, only, workers, log, progress) -> list[Row]:
     names = [n for n in SCENARIOS if not only or n in only]
     rows: dict[str, list[Row]] = {}
     t0 = time.perf_counter()
-    with spawn_pool(max(1, workers)) as ex:  # spawned (see eyelens.pool); map keeps the scenario order
-        for name, rs, figs, dt in ex.map(_run_one, names, [str(out)] * len(names)):
-            rows[name] = [Row(**r) for r in rs]
-            log(f"  {name:<14s} {dt:6.1f} s  {len(rs)} statements, figures: {', '.join(Path(f).name for f in figs)}")
-    ordered = [r for n in names for r in rows[n]]
+    with spawn_pool(max(1, workers)) as ex, bar(len(names), "paper", unit="scenario", enabled=progress) as b:
+        running = {ex.submit(_run_one, name, str(out)): name for name in names}  # spawned: see eyelens.pool
+        while running:
+            b.set_postfix_str("running: " + ", ".join(n for f, n in running.items() if f.running()), refresh=False)
+            tick(b)
+            done, _ = wait(running, timeout=1.0, return_when=FIRST_COMPLETED)
+            for f in done:
+                del running[f]
+                name, rs, figs, dt = f.result()
+                rows[name] = [Row(**r) for r in rs]
+                b.update(1)
+                with above(b):
+                    log(f"  {name:<14s} {dt:6.1f} s  {len(rs)} statements, "
+                        f"figures: {', '.join(Path(f).name for f in figs)}")
+        b.set_postfix_str("", refresh=False)
+    ordered = [r for n in names for r in rows[n]]  # the scenario order, whatever order they finished in
     write_comparison(ordered, out)
     n_ok = sum(r.verdict == "agrees" for r in ordered)
     log(f"eyelens paper: {n_ok}/{len(ordered)} statements agree; {time.perf_counter() - t0:.1f} s; "
         f"see {final / 'comparison.md'}")
     return ordered
+

@@ -1,10 +1,15 @@
 """One case: run it (in a worker), make its row, commit its folder ``cases/<id>/`` in one step.
 
-:func:`execute_case` and the case functions run in worker processes, which import them by
-qualified name: they stay at module level. :func:`record_failure` runs in the sweep's process.
+A worker that sees the sweep's folder commits the case there itself (:func:`execute_case`); one
+that does not returns the case's files to the sweep's process (:func:`compute_case`), which
+verifies and commits them (:func:`commit_returned`). :func:`execute_case`, :func:`compute_case`
+and the case functions run in worker processes, which import them by qualified name: they stay
+at module level. :func:`record_failure` and :func:`commit_returned` run in the sweep's process.
 """
 from __future__ import annotations
 
+import hashlib
+import tempfile
 import time
 import traceback
 from pathlib import Path
@@ -35,11 +40,52 @@ def case_task(case: Case) -> dict:
 
 def execute_case(case_fn: Callable, case: dict, out: str) -> dict:
     """Run one case (a :func:`case_task`) and commit its folder ``cases/<id>/`` atomically;
-    return its row.
+    return its row. For workers that see the sweep's folder (local processes, a shared file system).
 
     Errors of the case (any exception) are recorded in the row; the sweep goes on.
     """
     t0 = time.perf_counter()
+    row, result, tb = _run(case_fn, case)
+    commit_case(Path(out), case["id"], row, result=result, tb=tb, t0=t0)
+    return row
+
+
+def compute_case(case_fn: Callable, case: dict) -> dict:
+    """Run one case for a client that commits it (:func:`commit_returned`): for workers that do
+    not see the sweep's folder (a Dask cluster without a shared file system). The case's files
+    are written into a private temporary folder and returned as bytes with their SHA-256, with
+    the row: ``{"row": ..., "files": {name: bytes}, "sha256": {name: hex digest}}``."""
+    t0 = time.perf_counter()
+    row, result, tb = _run(case_fn, case)
+    with tempfile.TemporaryDirectory(prefix="eyelens-case-") as d:
+        _write_case_files(Path(d), result, tb)
+        files = {p.relative_to(d).as_posix(): p.read_bytes() for p in sorted(Path(d).rglob("*")) if p.is_file()}
+    row["time_s"] = time.perf_counter() - t0
+    return {"row": row, "files": files, "sha256": {k: hashlib.sha256(v).hexdigest() for k, v in files.items()}}
+
+
+def commit_returned(out: Path, cid: str, payload: dict) -> dict:
+    """Verify the files a worker returned (:func:`compute_case`) against their SHA-256 and commit
+    them, with the row, as ``cases/<id>/``; return the row. Damaged in transit: :class:`ReturnedDamaged`."""
+    files, sums = payload["files"], payload["sha256"]
+    bad = sorted(k for k in files if hashlib.sha256(files[k]).hexdigest() != sums.get(k)) or sorted(set(sums) - set(files))
+    if bad:
+        raise ReturnedDamaged(f"case {cid}: {bad[0]} arrived from the worker damaged (its SHA-256 differs)")
+    row = payload["row"]
+    with folders.staged(out / "cases" / cid, "case", owned=True, what="sweep case") as stage:
+        for name, data in files.items():
+            (stage / name).parent.mkdir(parents=True, exist_ok=True)
+            (stage / name).write_bytes(data)
+        write_row(stage, row)
+    return row
+
+
+class ReturnedDamaged(Exception):
+    """A case's files differ from the checksums its worker computed: computed again."""
+
+
+def _run(case_fn: Callable, case: dict):
+    """(row, result or None, traceback or None) of one case; its errors are the row's."""
     row = new_row(case)
     result, tb = None, None
     try:
@@ -53,8 +99,7 @@ def execute_case(case_fn: Callable, case: dict, out: str) -> dict:
     row["time_s"] = None
     if result is not None:
         row.update(flatten_summary(result.summary))
-    commit_case(Path(out), case["id"], row, result=result, tb=tb, t0=t0)
-    return row
+    return row, result, tb
 
 
 def record_failure(out: Path, case: Case, err: BaseException, kind: str | None = None) -> dict:
@@ -94,10 +139,15 @@ def commit_case(out: Path, cid: str, row: dict, result=None, tb: str | None = No
     # No fsync per case: the commit makes a killed sweep safe, an fsync costs as much as a tenth
     # of a fast case, and after a power loss a torn file fails the manifest's checksum.
     with folders.staged(out / "cases" / cid, "case", owned=True, what="sweep case") as stage:
-        if result is not None:
-            result.write_files(stage, vtu=result.scene.get("output", {}).get("vtu", True))
-        if tb:
-            (stage / "traceback.txt").write_text(tb)
+        _write_case_files(stage, result, tb)
         if t0 is not None:
             row["time_s"] = time.perf_counter() - t0
         write_row(stage, row)
+
+
+def _write_case_files(d: Path, result, tb: str | None):
+    """A case's files but its row: the result folder's files, or the traceback of a failure."""
+    if result is not None:
+        result.write_files(d, vtu=result.scene.get("output", {}).get("vtu", True))
+    if tb:
+        (d / "traceback.txt").write_text(tb)

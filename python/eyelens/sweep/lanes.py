@@ -39,12 +39,16 @@ class Lane:
     """One worker's queue: cases that share a cache key go to the same lane.
 
     ``depth`` tasks are in flight at once (one running, one queued hides the round trip);
-    ``factory`` rebuilds the executor after its worker process died.
+    ``factory`` rebuilds the executor after its worker process died; ``writes``: the worker
+    sees the sweep's folder and commits each case there itself, else it returns the case's
+    files to the sweep's process, which verifies and commits them (a cluster without a shared
+    file system).
     """
 
     executor: Executor
     depth: int = 2
     factory: Callable[[], Executor] | None = None
+    writes: bool = True
     queue: deque = field(default_factory=deque)
     in_flight: list = field(default_factory=list)  # cases, in submission order
 
@@ -56,15 +60,16 @@ def local_lanes(n: int) -> list[Lane]:
     return [Lane(factory(), depth=2, factory=factory) for _ in range(n)]
 
 
-def dask_lanes(client) -> list[Lane]:
-    """One lane per Dask worker, pinned to it (``client.get_executor(workers=...)``)."""
+def dask_lanes(client, shared_fs: bool = False) -> list[Lane]:
+    """One lane per Dask worker, pinned to it (``client.get_executor(workers=...)``). The workers
+    return each case to this process unless ``shared_fs`` (they see the output folder)."""
     workers = sorted(client.scheduler_info()["workers"])
     if not workers:
         raise ParameterError("--dask: the cluster has no workers")
     # A loose restriction: the task runs on its lane's worker while that worker is there, and
     # elsewhere if it leaves the cluster (a strict one would wait for it forever).
-    return [Lane(client.get_executor(workers=[w], allow_other_workers=True, pure=False), depth=2)
-            for w in workers]
+    return [Lane(client.get_executor(workers=[w], allow_other_workers=True, pure=False), depth=2,
+                 writes=shared_fs) for w in workers]
 
 
 def plan(cases: Sequence[Case], n_lanes: int) -> list[deque]:
@@ -138,12 +143,14 @@ def shutdown(lanes: list[Lane], abort: bool):
 
 
 @contextmanager
-def executor_for(dask: str | None, workers: int | None):
+def executor_for(dask: str | None, workers: int | None, shared_fs: bool = False):
     """What :func:`~eyelens.sweep.run.run_sweep` takes as ``executor``: None (local processes) or,
     with ``dask``, one lane per Dask worker. ``dask`` is a scheduler address, ``"local"`` (start a
     ``distributed.LocalCluster`` of ``workers`` single-threaded processes) or ``"local-threads"``
     (a LocalCluster of threads in this process, for machines where processes cannot be started:
-    the solves overlap in the C++ core, which releases the GIL, but not in their Python parts)."""
+    the solves overlap in the C++ core, which releases the GIL, but not in their Python parts).
+    ``shared_fs``: the Dask workers write the case folders themselves (they see the output
+    folder); else they return each case and this process commits it."""
     if not dask:
         yield None
         return
@@ -160,7 +167,7 @@ def executor_for(dask: str | None, workers: int | None):
     else:
         client = Client(dask)
     try:
-        yield dask_lanes(client)
+        yield dask_lanes(client, shared_fs)
     finally:
         client.close()
         if cluster is not None:

@@ -18,7 +18,7 @@ from typing import Callable, Sequence
 from ..errors import EyelensError, ParameterError
 from ..provenance import numbers_version
 from ..scene import Scene
-from .case import case_task, execute_case, record_failure, solve_case
+from .case import ReturnedDamaged, case_task, commit_returned, compute_case, execute_case, record_failure, solve_case
 from .folder import Scan, SweepFolder, definition_difference
 from .lanes import Lane, ignore_sigpipe, lanes_for, plan, shutdown
 from .progress import CheckProgress, Progress
@@ -186,6 +186,7 @@ class WorkersDying(EyelensError):
 # A case whose commit failed for these reasons did not fail: recording it as failed would make a
 # rerun skip it (failed cases count as done).
 DISK_ERRNOS = frozenset({errno.ENOSPC, errno.EDQUOT, errno.EROFS})
+TABLE_SHARE = 0.05  # at most this share of the sweep process's time goes into rewriting the table
 
 
 def _drive(lanes, pending, case_fn, folder, rows, bar, table_every_s, write_table) -> int:
@@ -194,12 +195,15 @@ def _drive(lanes, pending, case_fn, folder, rows, bar, table_every_s, write_tabl
         lane.queue = q
     futures: dict[Future, tuple[Lane, Case]] = {}
     out = str(folder.out)
-    computed, last_table = 0, time.perf_counter()
+    computed, last_table, table_every = 0, time.perf_counter(), table_every_s
     attempts: dict[str, int] = {}
     deaths = 0  # consecutive worker deaths with no case finished in between
 
     def submit(lane: Lane, case: Case):
-        f = lane.executor.submit(execute_case, case_fn, case_task(case), out)
+        if lane.writes:
+            f = lane.executor.submit(execute_case, case_fn, case_task(case), out)
+        else:
+            f = lane.executor.submit(compute_case, case_fn, case_task(case))
         lane.in_flight.append(case)
         futures[f] = (lane, case)
 
@@ -240,15 +244,39 @@ def _drive(lanes, pending, case_fn, folder, rows, bar, table_every_s, write_tabl
             else:
                 deaths = 0
                 lane.in_flight.remove(case)
-                if isinstance(err, OSError) and err.errno in DISK_ERRNOS:
-                    raise err  # the disk, not the case: stop; the committed cases stay, a rerun resumes
-                row = f.result() if err is None else record_failure(folder.out, case, err)
+                row = _row_of(f, lane, case, folder.out, attempts)
+                if row is None:  # back in its queue
+                    continue
             rows[case.id] = row
             computed += 1
             bar.update(row["status"] != "failed")
-        if time.perf_counter() - last_table >= table_every_s:
+        if time.perf_counter() - last_table >= table_every:
+            t = time.perf_counter()
             write_table()
             last_table = time.perf_counter()
+            # The table is rewritten whole (it is in case order): at 100,000 cases a rewrite takes
+            # seconds, so wait TABLE_SHARE times as long as the last one took before the next.
+            table_every = max(table_every_s, (last_table - t) / TABLE_SHARE)
+
+
+def _row_of(f: Future, lane: Lane, case: Case, out: Path, attempts: dict) -> dict | None:
+    """The row of a case whose future finished: committed by its worker, committed here from the
+    files its worker returned, or its failure recorded; None if it went back to its queue."""
+    err = f.exception()
+    if isinstance(err, OSError) and err.errno in DISK_ERRNOS:
+        raise err  # the disk, not the case: stop; the committed cases stay, a rerun resumes
+    if err is not None:
+        return record_failure(out, case, err)
+    if lane.writes:
+        return f.result()
+    try:
+        return commit_returned(out, case.id, f.result())
+    except ReturnedDamaged as e:
+        attempts[case.id] = attempts.get(case.id, 0) + 1
+        if attempts[case.id] < MAX_ATTEMPTS:
+            lane.queue.appendleft(case)
+            return None
+        return record_failure(out, case, e)
 
 
 def _steal(lanes: list[Lane]) -> Case | None:
