@@ -61,3 +61,9 @@ def _write(tmp_path, text, name="s.toml"):
 
 
 # -- parsing ---------------------------------------------------------------------------------
+
+
+def slow_solve(scene: Scene, sleep: float = 0.0) -> Result:
+    """:func:`eyelens.solve` after a pause (a sweep slow enough to be killed in the middle)."""
+    time.sleep(sleep)
+    return eyelens.solve(scene)
