@@ -325,7 +325,7 @@ def run(out="out/paper", only=None, workers: int = 2, log=print, overwrite: bool
 
     ``out`` is committed whole when every scenario is done (see :mod:`eyelens.folders`).
     ``progress``: a bar of the scenarios on stderr, naming those running (the baseline alone
-    takes about 10 s); ``log`` gets a line per scenario done and the closing line."""
+    takes about 10 s), and a line per scenario done; ``log`` gets those lines and the closing one."""
     with folders.staged(out, "paper", overwrite=overwrite) as stage:
         return _run_into(stage, Path(out), only, workers, log, progress)
 
@@ -337,18 +337,19 @@ def _run_into(out: Path, final: Path, only, workers, log, progress) -> list[Row]
     with spawn_pool(max(1, workers)) as ex, bar(len(names), "paper", unit="scenario", enabled=progress) as b:
         running = {ex.submit(_run_one, name, str(out)): name for name in names}  # spawned: see eyelens.pool
         while running:
-            b.set_postfix_str("running: " + ", ".join(n for f, n in running.items() if f.running()), refresh=False)
+            _show_running(b, running)
             tick(b)
             done, _ = wait(running, timeout=1.0, return_when=FIRST_COMPLETED)
             for f in done:
                 del running[f]
                 name, rs, figs, dt = f.result()
                 rows[name] = [Row(**r) for r in rs]
+                _show_running(b, running)
                 b.update(1)
-                with above(b):
-                    log(f"  {name:<14s} {dt:6.1f} s  {len(rs)} statements, "
-                        f"figures: {', '.join(Path(f).name for f in figs)}")
-        b.set_postfix_str("", refresh=False)
+                if progress:
+                    with above(b):
+                        log(f"  {name:<14s} {dt:6.1f} s  {len(rs)} statements, "
+                            f"figures: {', '.join(Path(f).name for f in figs)}")
     ordered = [r for n in names for r in rows[n]]  # the scenario order, whatever order they finished in
     write_comparison(ordered, out)
     n_ok = sum(r.verdict == "agrees" for r in ordered)
@@ -356,3 +357,8 @@ def _run_into(out: Path, final: Path, only, workers, log, progress) -> list[Row]
         f"see {final / 'comparison.md'}")
     return ordered
 
+
+
+def _show_running(b, running: dict):
+    names = [n for f, n in running.items() if f.running()]
+    b.set_postfix_str(f"running: {', '.join(names)}" if names else "", refresh=False)

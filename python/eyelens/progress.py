@@ -61,15 +61,18 @@ def redraws(stream) -> bool:
 
 class _Lines:
     """The stream tqdm writes to where nothing can be redrawn: each status it draws becomes one
-    line; the carriage returns and the blanks that would overwrite the last status are dropped."""
+    line; the carriage returns and the blanks that would overwrite the last status are dropped,
+    and so is a status equal to the last (tqdm draws the last one again when it closes)."""
 
     def __init__(self, stream):
         self.stream = stream
+        self.last = None
 
     def write(self, s: str):
         text = s.replace("\r", "").rstrip()
-        if text:
+        if text and text != self.last:
             self.stream.write(text + "\n")
+            self.last = text
 
     def flush(self):
         self.stream.flush()
