@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Callable
 
 from .. import folders
+from ..result import Result
 from ..scene import Scene, _flatten
 from .rows import new_row, write_row
 from .spec import Case
@@ -33,9 +34,9 @@ def solve_case(scene: Scene):
     return solve(scene)
 
 
-def case_task(case: Case) -> dict:
-    """What a worker gets of a case: plain data, cheap to pickle."""
-    return {"index": case.index, "id": case.id, "params": case.params, "scene": case.scene}
+def case_task(case: Case, case_files: str = "result") -> dict:
+    """What a worker gets of a case: plain data, cheap to pickle; ``case_files``: see spec.CASE_FILES."""
+    return {"index": case.index, "id": case.id, "params": case.params, "scene": case.scene, "files": case_files}
 
 
 def execute_case(case_fn: Callable, case: dict, out: str) -> dict:
@@ -46,7 +47,7 @@ def execute_case(case_fn: Callable, case: dict, out: str) -> dict:
     """
     t0 = time.perf_counter()
     row, result, tb = _run(case_fn, case)
-    commit_case(Path(out), case["id"], row, result=result, tb=tb, t0=t0)
+    commit_case(Path(out), case["id"], row, result=_kept(result, case), tb=tb, t0=t0)
     return row
 
 
@@ -58,7 +59,7 @@ def compute_case(case_fn: Callable, case: dict) -> dict:
     t0 = time.perf_counter()
     row, result, tb = _run(case_fn, case)
     with tempfile.TemporaryDirectory(prefix="eyelens-case-") as d:
-        _write_case_files(Path(d), result, tb)
+        _write_case_files(Path(d), _kept(result, case), tb)
         files = {p.relative_to(d).as_posix(): p.read_bytes() for p in sorted(Path(d).rglob("*")) if p.is_file()}
     row["time_s"] = time.perf_counter() - t0
     return {"row": row, "files": files, "sha256": {k: hashlib.sha256(v).hexdigest() for k, v in files.items()}}
@@ -82,6 +83,14 @@ def commit_returned(out: Path, cid: str, payload: dict) -> dict:
 
 class ReturnedDamaged(Exception):
     """A case's files differ from the checksums its worker computed: computed again."""
+
+
+def _kept(result, case: dict):
+    """What of ``result`` the case folder keeps: all of it, or (``files = "summary"``) a result
+    of the summary alone, whose folder holds summary.json and an empty result.npz."""
+    if result is None or case.get("files", "result") == "result":
+        return result
+    return Result(scene=result.scene, summary=result.summary)
 
 
 def _run(case_fn: Callable, case: dict):

@@ -95,7 +95,7 @@ def run_sweep(sweep: Sweep | Sequence[Case], out, *, case_fn: Callable | None = 
             finished = False
             try:
                 computed = _drive(lanes, pending, case_fn, folder, rows, bar, table_every_s,
-                                  lambda: folder.write_table(params, cases, rows))
+                                  lambda: folder.write_table(params, cases, rows), sweep.case_files)
                 finished = True
             finally:
                 if own:
@@ -189,7 +189,7 @@ DISK_ERRNOS = frozenset({errno.ENOSPC, errno.EDQUOT, errno.EROFS})
 TABLE_SHARE = 0.05  # at most this share of the sweep process's time goes into rewriting the table
 
 
-def _drive(lanes, pending, case_fn, folder, rows, bar, table_every_s, write_table) -> int:
+def _drive(lanes, pending, case_fn, folder, rows, bar, table_every_s, write_table, case_files="result") -> int:
     """Feed the lanes, commit rows as futures finish, steal work for idle lanes."""
     for lane, q in zip(lanes, plan(pending, len(lanes))):
         lane.queue = q
@@ -201,9 +201,9 @@ def _drive(lanes, pending, case_fn, folder, rows, bar, table_every_s, write_tabl
 
     def submit(lane: Lane, case: Case):
         if lane.writes:
-            f = lane.executor.submit(execute_case, case_fn, case_task(case), out)
+            f = lane.executor.submit(execute_case, case_fn, case_task(case, case_files), out)
         else:
-            f = lane.executor.submit(compute_case, case_fn, case_task(case))
+            f = lane.executor.submit(compute_case, case_fn, case_task(case, case_files))
         lane.in_flight.append(case)
         futures[f] = (lane, case)
 

@@ -5,6 +5,7 @@ A sweep file (TOML) names a base scene and the scene keys to vary::
     description = "E_lens on the average eye"
     base = "../baseline.toml"          # a scene file relative to this file, or an inline [base] table
     outputs = ["S_eff_max", "p_min"]   # optional: headline outputs for --plot
+    case_files = "summary"             # optional: each case keeps only its summary (default "result")
 
     [grid]                             # Cartesian product of every list
     "lens.E" = {logspace = [0.1, 10, 9]}
@@ -37,7 +38,11 @@ from ..files import read_toml
 from ..scene import KEYS_BY_NAME, Scene
 
 RANGE_KINDS = ("linspace", "logspace")
-TOP_LEVEL = ("description", "base", "grid", "zip", "outputs", "max_cases")
+TOP_LEVEL = ("description", "base", "grid", "zip", "outputs", "max_cases", "case_files")
+# What a case folder holds besides row.json: the whole result folder (profiles, arrays, VTU as
+# the scene's output keys ask), or its summary.json alone (the table's numbers: no profiles or
+# arrays, saving about a fifth of a lean case's time).
+CASE_FILES = ("result", "summary")
 
 
 @dataclass(frozen=True)
@@ -77,12 +82,13 @@ class Sweep:
     description: str = ""
     outputs: list[str] = field(default_factory=list)
     source: str = ""
+    case_files: str = "result"  # one of CASE_FILES
 
     @staticmethod
     def build(base: Scene | dict | None = None, grid: dict | None = None,
               zips: Sequence[dict] | dict | None = None, description: str = "",
               outputs: Sequence[str] = (), source: str = "",
-              max_cases: int | tuple[int, str] | None = None) -> "Sweep":
+              max_cases: int | tuple[int, str] | None = None, case_files: str = "result") -> "Sweep":
         """Cases from a base scene, a grid ``{key: values}`` and zipped groups ``[{key: values}]``.
 
         The number of cases is checked against ``max_cases`` (None: see :func:`case_limit`; or a
@@ -114,11 +120,13 @@ class Sweep:
         for name in outputs:
             if not isinstance(name, str):
                 raise ParameterError(f"sweep outputs: {name!r} is not a name of a summary number")
-        return Sweep(base, params, cases, description, list(outputs), source)
+        if case_files not in CASE_FILES:
+            raise ParameterError(f"sweep case_files = {case_files!r}: expected one of {', '.join(CASE_FILES)}")
+        return Sweep(base, params, cases, description, list(outputs), source, case_files)
 
     def to_json(self) -> dict:
         return {"description": self.description, "source": self.source, "params": self.params,
-                "outputs": self.outputs, "base": self.base.to_dict(resolved=False),
+                "outputs": self.outputs, "case_files": self.case_files, "base": self.base.to_dict(resolved=False),
                 "cases": [c.to_json() for c in self.cases]}
 
 
@@ -164,7 +172,8 @@ def sweep_from_dict(data: dict, base_dir=".", overrides: dict | None = None, sou
     if not isinstance(outputs, list):
         raise ParameterError(f"sweep outputs = {outputs!r}: expected a list of summary names")
     desc = data.get("description", "")
-    return Sweep.build(base_scene, data.get("grid"), data.get("zip"), str(desc), outputs, source, max_cases=limit)
+    return Sweep.build(base_scene, data.get("grid"), data.get("zip"), str(desc), outputs, source, max_cases=limit,
+                       case_files=data.get("case_files", "result"))
 
 
 # -- how many cases ---------------------------------------------------------------------------
