@@ -162,10 +162,12 @@ def _nonempty(path: Path) -> bool:
 
 
 # -- staging and committing -------------------------------------------------------------------
-def new_stage(target: Path) -> Path:
-    """A hidden, empty staging folder beside ``target`` (mode from the umask, as ``mkdir``)."""
+def new_stage(target: Path, clean: bool = True) -> Path:
+    """A hidden, empty staging folder beside ``target`` (mode from the umask, as ``mkdir``);
+    ``clean``: first remove the stale staging folders of ``target`` (a scan of its parent)."""
     target.parent.mkdir(parents=True, exist_ok=True)
-    remove_stale_stages(target.parent, target.name)
+    if clean:
+        remove_stale_stages(target.parent, target.name)
     while True:
         stage = target.with_name(f".{target.name}.stage-{os.getpid()}-{secrets.token_hex(4)}")
         try:
@@ -231,11 +233,13 @@ def commit(stage: Path, target: Path, kind: str, *, overwrite: bool = False, met
 
 
 @contextmanager
-def staged(target, kind: str, *, overwrite: bool = False, meta=None, what: str = "--out", owned: bool = False):
+def staged(target, kind: str, *, overwrite: bool = False, meta=None, what: str = "--out", owned: bool = False,
+           clean: bool = True):
     """``with staged(out, "result") as d:`` write into ``d``; committed to ``out`` on success,
-    removed on any exception. ``meta`` (a dict, or a callable returning one) goes into the manifest."""
+    removed on any exception. ``meta`` (a dict, or a callable returning one) goes into the manifest;
+    ``clean=False``: the caller has removed stale staging folders itself (see :func:`new_stage`)."""
     path = check_target(target, overwrite=overwrite, what=what, owned=owned)
-    stage = new_stage(path)
+    stage = new_stage(path, clean)
     try:
         yield stage
         commit(stage, path, kind, overwrite=overwrite, meta=meta() if callable(meta) else meta, owned=owned)

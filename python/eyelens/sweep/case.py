@@ -73,7 +73,7 @@ def commit_returned(out: Path, cid: str, payload: dict) -> dict:
     if bad:
         raise ReturnedDamaged(f"case {cid}: {bad[0]} arrived from the worker damaged (its SHA-256 differs)")
     row = payload["row"]
-    with folders.staged(out / "cases" / cid, "case", owned=True, what="sweep case") as stage:
+    with folders.staged(out / "cases" / cid, "case", owned=True, what="sweep case", clean=False) as stage:
         for name, data in files.items():
             (stage / name).parent.mkdir(parents=True, exist_ok=True)
             (stage / name).write_bytes(data)
@@ -147,7 +147,11 @@ def commit_case(out: Path, cid: str, row: dict, result=None, tb: str | None = No
     With ``t0`` (a perf_counter start), ``row["time_s"]`` is set to the time until the result is saved."""
     # No fsync per case: the commit makes a killed sweep safe, an fsync costs as much as a tenth
     # of a fast case, and after a power loss a torn file fails the manifest's checksum.
-    with folders.staged(out / "cases" / cid, "case", owned=True, what="sweep case") as stage:
+    # clean=False: the sweep's lock holder removed the stale staging folders of cases/ when it
+    # took the folder. Scanning cases/ again at every commit costs O(cases) (124 ms at 100,000,
+    # three solves), and on a file system shared by several hosts a worker would take another
+    # host's live staging folder for stale (its pid is not alive here) and remove it.
+    with folders.staged(out / "cases" / cid, "case", owned=True, what="sweep case", clean=False) as stage:
         _write_case_files(stage, result, tb)
         if t0 is not None:
             row["time_s"] = time.perf_counter() - t0

@@ -167,7 +167,7 @@ class SweepFolder:
         other files are hard links to the verified ones (copies where the system cannot link)."""
         d = self.cases_dir / case.id
         new = {**row, "index": case.index, "params": plain(case.params)}
-        with folders.staged(d, "case", owned=True, what="sweep case") as stage:
+        with folders.staged(d, "case", owned=True, what="sweep case", clean=False) as stage:
             for name in folders.read_manifest(d)["files"]:
                 if name != ROW:
                     _link_or_copy(d / name, stage / name)
