@@ -255,7 +255,7 @@ def _drive(lanes, pending, case_fn, folder, rows, bar, table_every_s, write_tabl
             write_table()
             last_table = time.perf_counter()
             # The table is rewritten whole (it is in case order): at 100,000 cases a rewrite takes
-            # seconds, so wait TABLE_SHARE times as long as the last one took before the next.
+            # seconds, so the next one waits 1 / TABLE_SHARE times as long as the last one took.
             table_every = max(table_every_s, (last_table - t) / TABLE_SHARE)
 
 
