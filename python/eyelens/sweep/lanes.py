@@ -150,7 +150,8 @@ def executor_for(dask: str | None, workers: int | None, shared_fs: bool = False)
     (a LocalCluster of threads in this process, for machines where processes cannot be started:
     the solves overlap in the C++ core, which releases the GIL, but not in their Python parts).
     ``shared_fs``: the Dask workers write the case folders themselves (they see the output
-    folder); else they return each case and this process commits it."""
+    folder); else they return each case and this process commits it. The workers of a
+    LocalCluster are on this machine: they always write themselves."""
     if not dask:
         yield None
         return
@@ -167,7 +168,7 @@ def executor_for(dask: str | None, workers: int | None, shared_fs: bool = False)
     else:
         client = Client(dask)
     try:
-        yield dask_lanes(client, shared_fs)
+        yield dask_lanes(client, shared_fs or cluster is not None)
     finally:
         client.close()
         if cluster is not None:
