@@ -3,8 +3,7 @@
 Where a line can be redrawn (a terminal, a Jupyter notebook) the bar is redrawn in place, at
 most every 0.1 s (tqdm's default). Anywhere else (a CI log, a file) a carriage return does not
 redraw, it piles up: there the bar writes one plain line at most every :data:`LOG_EVERY_S`
-seconds and one at the end, nothing else. ``enabled=False`` (``--quiet``) shows nothing. tqdm's
-environment variables (``TQDM_MININTERVAL=...``, ``TQDM_DISABLE=1``) override these choices.
+seconds and one at the end, nothing else. ``enabled=False`` (``--quiet``) shows nothing.
 """
 from __future__ import annotations
 
