@@ -11,7 +11,6 @@ somewhere unseen). A mount namespace needs root (CAP_SYS_ADMIN): elsewhere the t
 from __future__ import annotations
 
 import errno
-import functools
 import os
 import shutil
 import signal
@@ -38,6 +37,14 @@ base = {accuracy = "fast", output = {strip = false}}
 """ % N_CASES
 # Columns that differ between two runs of the same cases: when and how fast, not what.
 TIMING = ("time_s", "wall_s")
+# A multithreaded BLAS (OpenBLAS under CHOLMOD) rounds differently with another number of
+# threads; a sweep worker runs one. The workers and the local reference run alike.
+ONE_THREAD = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+
+
+def _env() -> dict:
+    return {**os.environ, **ONE_THREAD,
+            "PYTHONPATH": os.pathsep.join([str(ROOT / "python"), str(ROOT / "tests")])}
 
 
 def _can_mount_read_only(tmp: Path) -> bool:
@@ -59,7 +66,7 @@ def cluster(tmp_path_factory):
     shared = tmp / "shared"
     shared.mkdir()
     lc = distributed.LocalCluster(n_workers=0, processes=True, dashboard_address=None, scheduler_port=0)
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT / "python"), str(ROOT / "tests")])}
+    env = _env()
     mount = f"mount --bind {shared} {shared} && mount -o remount,bind,ro {shared}"
     worker = (f"exec {sys.executable} -m distributed.cli.dask_worker {lc.scheduler_address} --nthreads 1 "
               f"--no-nanny --no-dashboard --local-directory {tmp}")
@@ -107,8 +114,7 @@ def test_killed_and_resumed_it_equals_a_local_run(cluster, tmp_path):
             run_sweep(load_sweep({str(spec)!r}), {str(out)!r}, executor=lanes, progress=False,
                       case_fn=functools.partial(slow_solve, sleep=0.3))
     """))
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT / "python"), str(ROOT / "tests")])}
-    proc = subprocess.Popen([sys.executable, str(script)], env=env)
+    proc = subprocess.Popen([sys.executable, str(script)], env=_env())
     try:
         t0 = time.monotonic()
         while _committed(out) < 3 and time.monotonic() - t0 < 60 and proc.poll() is None:
@@ -121,8 +127,10 @@ def test_killed_and_resumed_it_equals_a_local_run(cluster, tmp_path):
     # Resumed from the command line, on the same cluster.
     assert cli.main(["sweep", str(spec), "--out", str(out), "--dask", addr, "--quiet"]) == 0
     assert _committed(out) == N_CASES
-    local = run_sweep(load_sweep(spec), tmp_path / "local", workers=0, progress=False)
-    _assert_same(out, tmp_path / "local", local.rows)
+    local = tmp_path / "local"  # in a process of its own, as the workers (ONE_THREAD)
+    subprocess.run([sys.executable, "-m", "eyelens.cli", "sweep", str(spec), "--out", str(local), "--workers", "0",
+                    "--quiet"], env=_env(), check=True, stdout=subprocess.DEVNULL)
+    _assert_same(out, local)
 
 
 def test_shared_fs_makes_the_workers_write(cluster, tmp_path):
@@ -146,13 +154,13 @@ def _committed(out: Path) -> int:
     return sum(1 for e in os.scandir(d) if not e.name.startswith(".")) if d.is_dir() else 0
 
 
-def _assert_same(a: Path, b: Path, rows):
+def _assert_same(a: Path, b: Path):
     """Every case: the same arrays bit for bit, the same row but for the timings."""
     from eyelens.result import Result
     from eyelens.sweep import read_table
 
     ta, tb = read_table(a / "table.csv"), read_table(b / "table.csv")
-    assert len(ta) == len(tb) == len(rows) == N_CASES
+    assert len(ta) == len(tb) == N_CASES
     for ra, rb in zip(ta, tb):
         keep = [k for k in ra if k not in TIMING and not k.startswith("stages_s.")]
         assert {k: ra[k] for k in keep} == {k: rb[k] for k in keep}
