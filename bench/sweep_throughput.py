@@ -20,7 +20,7 @@ Every run is a fresh interpreter (``--code DIR`` ... names eyelens source trees 
 an older commit unpacked with ``git archive COMMIT python | tar -x -C /tmp/old`` plus the built
 ``_core*.so``; features it lacks are left out). Runs are interleaved: in each of ``--rounds``
 rounds the floor is measured, then every (code, outputs, executor) runs once in shuffled order;
-each row gives min and median over the rounds.
+each row gives min and median over the rounds. Every run has one BLAS thread (ONE_BLAS_THREAD).
 
 * cases/s: wall time; on a machine shared with other work the workers compete with it.
 * CPU per case: the CPU time of the sweep's process and its workers, per case (much less
@@ -52,6 +52,9 @@ OUTPUTS = {  # outputs name -> (scene keys, case_files)
     "full": ({}, "result"),
 }
 EXECUTORS = {"local-0": 1, "local-2": 2, "dask-2": 2, "dask-2-shared": 2}  # name -> workers
+# One BLAS thread per process, as a sweep worker runs: OpenBLAS (CHOLMOD's BLAS where it is
+# installed) otherwise starts a thread per core, which spins on the other worker's core.
+ONE_BLAS_THREAD = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 
 
 # -- one run, in its own interpreter ------------------------------------------------------------
@@ -119,7 +122,7 @@ def one(outputs: str, executor: str, n: int) -> dict:
 
 # -- the driver ---------------------------------------------------------------------------------
 def child(code: str, *args) -> dict:
-    env = {**os.environ, "PYTHONPATH": str(Path(code).resolve())}
+    env = {**os.environ, **ONE_BLAS_THREAD, "PYTHONPATH": str(Path(code).resolve())}
     p = subprocess.run([sys.executable, __file__, "--child", *map(str, args)], env=env, capture_output=True,
                        text=True, cwd=tempfile.gettempdir())
     if p.returncode:

@@ -179,8 +179,8 @@ def sweep_from_dict(data: dict, base_dir=".", overrides: dict | None = None, sou
 # -- how many cases ---------------------------------------------------------------------------
 # A case costs about 0.4 ms and 5 kB to build (its resolved scene; measured: 20,000 lens.E values
 # on the reference 2-core machine) before anything runs, and its rows (row.json read back, table
-# row) about 8 kB more once run. 100,000 cases are then about 40 s to build and 1.3 GB, and an hour
-# of computing at the best measured rate (28 cases/s, docs/sweeps.md); a million died of a
+# row) about 8 kB more once run. 100,000 cases are then about 40 s to build and 1.3 GB, and about an
+# hour of computing at 28-35 lean cases/s (2 workers, docs/sweeps.md); a million died of a
 # MemoryError at 5.6 GB. Far more sweeps above this are typos ({linspace = [0.1, 1, 1000000000]})
 # than plans, so more must be asked for.
 DEFAULT_MAX_CASES = 100_000
