@@ -7,15 +7,16 @@ one fresh process per version, in turn (before, now, before, now, ...), so both 
 machine load. A process loads the result, imports matplotlib and the figure module (timed
 apart: `eyelens run` pays it once), and times each figure twice: "cold" is the first drawing
 in the process (fonts and caches loaded then), as `eyelens run` meets it; "warm" the second.
-"before" is the revision's ``plots/__init__.py`` and ``plots/results.py`` copied into a
-temporary package. Prints a Markdown table of min and median over the repetitions, then (with
-``--profile``) where the time of the "before" figures goes, by matplotlib stage.
+"before" is the revision's ``plots`` package copied into a temporary package. Prints a Markdown
+table of min and median over the repetitions, then (with ``--profile``) where the time of the
+figures of each version goes, by matplotlib stage.
 """
 from __future__ import annotations
 
 import argparse
 import json
 import os
+import re
 import statistics
 import subprocess
 import sys
@@ -41,8 +42,11 @@ CHILD = textwrap.dedent("""
             raster = mod.Raster.of(r.fields)
             out[f"{phase} raster"] = time.perf_counter() - t
         for name in names:
-            if name == "deformed":
-                from eyelens.plots.deformed import deformed_figure as fn
+            if name == "deformed":  # the version's own deformed module, if it has one
+                try:
+                    fn = __import__(mod.__name__.rsplit(".", 1)[0] + ".deformed", fromlist=["x"]).deformed_figure
+                except ImportError:
+                    continue
             else:
                 fn = getattr(mod, name + "_figure")
             t = time.perf_counter()
@@ -56,12 +60,17 @@ CHILD = textwrap.dedent("""
 
 
 def before_package(ref: str, tmp: Path) -> str:
-    """The plots of revision ``ref`` (its __init__ and results modules) as package ``before_plots``."""
+    """The plots of revision ``ref`` (every module of the package) as package ``before_plots``,
+    its imports of the rest of eyelens made absolute."""
     pkg = tmp / "before_plots"
     pkg.mkdir()
-    for name in ("__init__.py", "results.py"):
+    names = subprocess.run(["git", "-C", str(ROOT), "ls-tree", "--name-only", ref, "python/eyelens/plots/"],
+                           check=True, capture_output=True, text=True).stdout.split()
+    for name in (Path(n).name for n in names if n.endswith(".py")):
         src = subprocess.run(["git", "-C", str(ROOT), "show", f"{ref}:python/eyelens/plots/{name}"],
                              check=True, capture_output=True, text=True).stdout
+        src = re.sub(r"^(\s*)from \.\.(?= import)", r"\1from eyelens", src, flags=re.M)  # from .. import units
+        src = re.sub(r"^(\s*)from \.\.", r"\1from eyelens.", src, flags=re.M)  # from ..scene import Scene
         (pkg / name).write_text(src)
     return "before_plots.results"
 
@@ -96,17 +105,21 @@ def table(rows: dict[str, list[dict]]) -> str:
 
 
 # (label, file the function is in, function name) of the stages of the before figures
-STAGES = (("tight_layout", "figure.py", "tight_layout"),
+STAGES = (("creating the axes", "_base.py", "__init__"),
+          ("creating ticks", "axis.py", "_get_tick"),
+          ("tight_layout", "figure.py", "tight_layout"),
           ("tricontourf (41 levels)", "_tricontour.py", "tricontourf"),
           ("tricontour (zero lines)", "_tricontour.py", "tricontour"),
           ("pcolormesh (strip)", "_axes.py", "pcolormesh"),
           ("colorbar", "figure.py", "colorbar"),
           ("savefig: drawing", "figure.py", "draw"),
+          ("drawing texts", "text.py", "draw"),
+          ("drawing images", "image.py", "draw"),
           ("savefig: PNG encoding", "~", "<method 'encode' of 'ImagingEncoder' objects>"))
 
 
-def profile_before(folder, module, out, pythonpath) -> str:
-    """Cumulative time of matplotlib's stages in one warm drawing of the "before" figures."""
+def profile(folder, module, out, pythonpath, version) -> str:
+    """Cumulative time of matplotlib's stages in one warm drawing of the figures of ``module``."""
     code = textwrap.dedent(f"""
         import cProfile, pstats, io, json, sys
         from eyelens.result import Result
@@ -127,20 +140,20 @@ def profile_before(folder, module, out, pythonpath) -> str:
     p = subprocess.run([sys.executable, "-c", code], check=True, capture_output=True, text=True, env=env)
     res = json.loads(p.stdout.splitlines()[-1])
     tot = res.pop("total")
-    lines = [f"Profile of one warm drawing of the before figures (cProfile, which roughly doubles the "
+    lines = [f"Profile of one warm drawing of the {version} figures (cProfile, which roughly doubles the "
              f"times; total {tot:.2f} s; tight_layout measures every text, drawing includes the contours' "
              "and texts' rendering):", "",
              "| stage | cumulative [s] | share |", "|---|---:|---:|"]
-    lines += [f"| {k} | {v:.3f} | {v / tot:.0%} |" for k, v in res.items()]
+    lines += [f"| {k} | {v:.3f} | {v / tot:.0%} |" for k, v in res.items() if v > 0]
     return "\n".join(lines)
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--before", default="80b6adb", help="git revision of the figures to compare with")
+    ap.add_argument("--before", default="c996f35", help="git revision of the figures to compare with")
     ap.add_argument("--repeat", type=int, default=7)
     ap.add_argument("--accuracy", default="balanced")
-    ap.add_argument("--profile", action="store_true", help="also profile the before figures by stage")
+    ap.add_argument("--profile", action="store_true", help="also profile the figures of both versions by stage")
     a = ap.parse_args()
     import eyelens
 
@@ -153,15 +166,16 @@ def main():
         (tmp / "n").mkdir()
         rows = {"before": [], "now": []}
         for _ in range(a.repeat):
-            rows["before"].append(run_child(folder, old, tmp / "b", ["standard", "stresses"], pythonpath))
+            rows["before"].append(run_child(folder, old, tmp / "b", ["standard", "stresses", "deformed"], pythonpath))
             rows["now"].append(run_child(folder, "eyelens.plots.results", tmp / "n",
                                          ["standard", "stresses", "deformed"], pythonpath))
         print(f"{a.accuracy} baseline, {a.repeat} interleaved repetitions, one fresh process each; "
               f"times in s (before = {a.before})\n")
         print(table(rows))
         if a.profile:
-            print()
-            print(profile_before(folder, old, tmp / "b", pythonpath))
+            for version, module, out in (("before", old, tmp / "b"), ("now", "eyelens.plots.results", tmp / "n")):
+                print()
+                print(profile(folder, module, out, pythonpath, version))
 
 
 if __name__ == "__main__":

@@ -74,7 +74,13 @@ def test_standard_figure_states_units_scene_edge_and_sign(result, tmp_path, monk
     assert ax_b.get_ylabel() == "p [Pa]"
     p_line = ax_b.get_lines()[0]
     np.testing.assert_array_equal(p_line.get_ydata(), units.pa(result.lens["p"]))
-    assert ax_b.yaxis.get_major_formatter().get_offset() == ""  # no "1e-5" above the axis
+    # the tick labels read as the values (no "1e-5" or "+30" above the axis), inside the view
+    labels = [t for t in ax_b.texts if t.get_gid() == "yticklabel"]
+    ticks = next(line for line in ax_b.get_children() if getattr(line, "get_gid", None) and line.get_gid() == "ytick")
+    assert len(labels) >= 3
+    np.testing.assert_array_equal([float(t.get_text().replace("\u2212", "-")) for t in labels], ticks.get_ydata())
+    lo, hi = ax_b.get_ylim()
+    assert all(lo <= y <= hi for y in ticks.get_ydata())
     edge = [line.get_xdata()[0] for line in ax_c.get_lines() if line.get_linestyle() == "--"
             and np.ptp(line.get_xdata()) == 0]
     assert result.summary["R_lens_edge"] in edge

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from eyelens import cli
+from eyelens import cli, units
 from eyelens.plots import geometry as pg, sweep as ps
 from eyelens.scene import Scene
 
@@ -88,7 +88,8 @@ def test_sweep_axes_carry_units_and_log_log_for_a_power_law(monkeypatch, tmp_pat
     assert s.get_xscale() == "log" and s.get_yscale() == "log" and s.get_xlabel() == "lens.E [MPa]"
     np.testing.assert_allclose(s.get_lines()[0].get_ydata(), 40 * np.array([0.1, 0.3, 1, 3, 10]) ** 0.8)
     assert axes["min p [Pa]"].get_yscale() == "linear"  # negative
-    assert axes["max inward u_n, r ≤ 0.4 cm [µm]"].get_yscale() == "linear"  # spans < a decade
+    label = units.QUANTITIES["un_max_inward_center"].label  # the label's owner spells it
+    assert axes[f"{label} [µm]"].get_yscale() == "linear"  # spans < a decade
 
 
 def test_sweep_axes_stay_linear_below_a_decade(monkeypatch, tmp_path):

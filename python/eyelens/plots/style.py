@@ -9,10 +9,14 @@ import numpy as np
 from matplotlib.image import BboxImage
 from matplotlib.lines import Line2D
 from matplotlib.patches import Rectangle
-from matplotlib.ticker import FixedLocator, MaxNLocator, ScalarFormatter
-from matplotlib.transforms import Bbox, TransformedBbox
+from matplotlib.markers import TICKDOWN, TICKLEFT
+from matplotlib.ticker import MaxNLocator, NullLocator, ScalarFormatter
+from matplotlib.transforms import Bbox, ScaledTranslation, TransformedBbox
 
 from .. import units
+
+# matplotlib's default major tick length, label pad [pt] and tick label size [pt]
+TICK_PT, PAD_PT, TICK_FONT = 3.5, 3.5, 10
 
 
 def stress_unit(values_mpa) -> tuple[str, float]:
@@ -47,24 +51,22 @@ def colour_key(ax, mappable, label):
     fig.add_artist(bar)
     fig.add_artist(Rectangle((x0, y0), w, h, transform=fig.transFigure, fill=False, lw=0.8, ec="k"))
     tick = 0.05 / w_in
-    text = ScalarFormatter(useOffset=False)  # every label whole: no "+1e3" above the bar
-    text.create_dummy_axis()
     ticks = _ticks_within(lo, hi, 4)
-    text.set_locs(ticks)
-    for v in ticks:
+    for v, text in zip(ticks, _tick_labels(ticks)):  # every label whole: no "+1e3" above the bar
         y = y0 + h * (v - lo) / (hi - lo)
         fig.add_artist(Line2D([x0 + w, x0 + w + tick], [y, y], transform=fig.transFigure, lw=0.8, color="k"))
-        fig.text(x0 + w + 1.5 * tick, y, text(v), va="center", fontsize=9)
+        fig.text(x0 + w + 1.5 * tick, y, text, va="center", fontsize=9)
     fig.text(x0 + w / 2, y0 + h + 0.006, label, ha="center", va="bottom", fontsize=9)  # the unit, on top
     return bar
 
 
 def fix_positions(fig, ticks: int = 4):
-    """Place every axis label at a fixed distance from its axes and thin the ticks, before drawing.
+    """Place every axis label at a fixed distance from its axes and draw the ticks, before drawing.
 
     Matplotlib otherwise measures the tick labels of every axes to place its axis labels and
     its titles (a title given a height stays there): ~40 % of the drawing time of a 9-axes
-    figure. Fixed distances suit the fixed layouts here.
+    figure. Fixed distances suit the fixed layouts here. The ticks of a linear axis are drawn
+    by :func:`_draw_ticks`, not by matplotlib's axis.
     """
     w_in, h_in = fig.get_size_inches()
     for ax in fig.axes:
@@ -75,10 +77,48 @@ def fix_positions(fig, ticks: int = 4):
         box = ax.get_position()
         gap_x, gap_y = 0.36 / (box.height * h_in), 0.62 / (box.width * w_in)  # inches, as axes fractions
         for axis, (x, y) in ((ax.xaxis, (0.5, -gap_x)), (ax.yaxis, (-gap_y, 0.5))):
-            if axis.get_scale() == "linear":
-                axis.set_major_locator(_in_view(axis, ticks))
+            if axis.get_scale() == "linear" and ax.get_visible():
+                _draw_ticks(ax, axis, ticks)
             if axis.label.get_text():
                 axis.set_label_coords(x, y)
+
+
+def _draw_ticks(ax, axis, n):
+    """At most n + 1 round ticks inside the axis' view, drawn as one line of tick markers and a
+    text per label, in place of matplotlib's ticks (5 artists each, a deep-copied marker style
+    among them: ~0.1 s of the two figures of a run, bench/results/figure_speed.md).
+
+    The axis keeps no ticks of its own (a NullLocator), so the view must be final: it is read
+    here and frozen. Labels are whole numbers, never an offset or a power of ten above the axis.
+    The markers and texts carry gid ``"xtick"``/``"ytick"`` and ``"xticklabel"``/``"yticklabel"``.
+    """
+    x = axis is ax.xaxis
+    lo, hi = sorted(axis.get_view_interval())
+    (ax.set_xlim if x else ax.set_ylim)(axis.get_view_interval())  # later artists must not move the ticks
+    locs = _ticks_within(lo, hi, n)
+    axis.set_major_locator(NullLocator())
+    axis.set_minor_locator(NullLocator())
+    name = "x" if x else "y"
+    trans = ax.get_xaxis_transform() if x else ax.get_yaxis_transform()
+    zeros = [0.0] * len(locs)
+    # add_artist, not add_line: the markers must not enter the data limits
+    ax.add_artist(Line2D(locs if x else zeros, zeros if x else locs, transform=trans, ls="none",
+                         marker=TICKDOWN if x else TICKLEFT, ms=TICK_PT, mew=0.8, color="k",
+                         clip_on=False, gid=name + "tick"))
+    shift = (0.0, -(TICK_PT + PAD_PT) / 72) if x else (-(TICK_PT + PAD_PT) / 72, 0.0)
+    trans = trans + ScaledTranslation(*shift, ax.figure.dpi_scale_trans)
+    for v, label in zip(locs, _tick_labels(locs)):
+        ax.text(v if x else 0.0, 0.0 if x else v, label, transform=trans, fontsize=TICK_FONT,
+                ha="center" if x else "right", va="top" if x else "center_baseline", gid=name + "ticklabel")
+
+
+def _tick_labels(locs) -> list[str]:
+    """The labels matplotlib's default formatter gives ``locs``, without offset or scientific notation."""
+    text = ScalarFormatter(useOffset=False)
+    text.set_scientific(False)
+    text.create_dummy_axis()
+    text.set_locs(locs)
+    return [text(v) for v in locs]
 
 
 def scene_of(result):
@@ -86,12 +126,6 @@ def scene_of(result):
     from ..scene import Scene
 
     return Scene(result.scene)
-
-
-def _in_view(axis, n) -> FixedLocator:
-    """At most n + 1 round ticks inside the axis' current limits: a plain MaxNLocator also
-    places one beyond each end, and every tick, drawn or not, is a costly object."""
-    return FixedLocator(_ticks_within(*sorted(axis.get_view_interval()), n))
 
 
 def _ticks_within(lo, hi, n) -> list[float]:
