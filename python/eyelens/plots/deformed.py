@@ -17,7 +17,7 @@ from matplotlib.figure import Figure
 
 from .. import units
 from . import save
-from .style import fix_positions, scene_caption, scene_of
+from .style import OwnTicksAxes, fix_positions, scene_caption, scene_of
 
 VISIBLE = 0.04  # the largest exaggerated eye displacement, as a fraction of R_eye
 
@@ -64,7 +64,7 @@ def deformed_figure(result, path) -> Path:
     free_ante = _band(free_post, tau)
 
     fig = Figure(figsize=(13, 5.6))
-    ax_a, ax_b = fig.subplots(1, 2, gridspec_kw=dict(left=0.06, right=0.985, top=0.88, bottom=0.16,
+    ax_a, ax_b = fig.subplots(1, 2, subplot_kw=dict(axes_class=OwnTicksAxes), gridspec_kw=dict(left=0.06, right=0.985, top=0.88, bottom=0.16,
                                                      wspace=0.18, width_ratios=(1.0, 1.25)))
     z_b = geo.eye.z_bottom
     r_ref = np.linspace(0.0, geo.eye.R_eye, 400)

@@ -14,7 +14,7 @@ from matplotlib.figure import Figure
 from .. import units
 from . import save
 from .raster import Raster
-from .style import colour_key, fix_positions, panel_label, scene_caption, scene_of, stress_unit, symmetric_limit
+from .style import OwnTicksAxes, colour_key, fix_positions, panel_label, scene_caption, scene_of, stress_unit, symmetric_limit
 
 DPI = 100
 SIGN = "u_n < 0: inward"
@@ -22,7 +22,7 @@ SIGN = "u_n < 0: inward"
 
 def _grid(fig, rows, cols, top, bottom, hspace):
     """Axes at fixed positions, room on the right of each for its colour key."""
-    return fig.subplots(rows, cols, squeeze=False, gridspec_kw=dict(
+    return fig.subplots(rows, cols, squeeze=False, subplot_kw=dict(axes_class=OwnTicksAxes), gridspec_kw=dict(
         left=0.075, right=0.93, top=top, bottom=bottom, wspace=0.42, hspace=hspace))
 
 

@@ -6,6 +6,8 @@ measures every text of every axes and was 38 % of the time of the figures of a r
 from __future__ import annotations
 
 import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.axis import XAxis, YAxis
 from matplotlib.image import BboxImage
 from matplotlib.lines import Line2D
 from matplotlib.patches import Rectangle
@@ -58,6 +60,42 @@ def colour_key(ax, mappable, label):
         fig.text(x0 + w + 1.5 * tick, y, text, va="center", fontsize=9)
     fig.text(x0 + w / 2, y0 + h + 0.006, label, ha="center", va="bottom", fontsize=9)  # the unit, on top
     return bar
+
+
+class _NoTickObjects:
+    """An axis that starts with no Tick objects: matplotlib builds one major and one minor tick
+    per axis when an axes is created (5 artists each, a deep-copied marker style among them),
+    ~0.04 s of the 24 axes of the two figures of a run. Ticks a locator asks for are still
+    created on demand; the figures here draw theirs with :func:`_draw_ticks`."""
+
+    def reset_ticks(self):
+        self.majorTicks, self.minorTicks = [], []
+
+
+class _XAxis(_NoTickObjects, XAxis):
+    pass
+
+
+class _YAxis(_NoTickObjects, YAxis):
+    pass
+
+
+class OwnTicksAxes(Axes):
+    """An :class:`~matplotlib.axes.Axes` whose axes build no Tick objects until asked (pass as
+    ``axes_class``); :func:`fix_positions` draws its ticks."""
+
+    def _init_axis(self):  # as Axes._init_axis, with the axis classes above
+        self.xaxis = _XAxis(self, clear=False)
+        self.spines.bottom.register_axis(self.xaxis)
+        self.spines.top.register_axis(self.xaxis)
+        self.yaxis = _YAxis(self, clear=False)
+        self.spines.left.register_axis(self.yaxis)
+        self.spines.right.register_axis(self.yaxis)
+
+    def clear(self):
+        super().clear()
+        for spine in self.spines.values():
+            spine.get_position()  # sets its default position and transform, else left to the first Tick
 
 
 def fix_positions(fig, ticks: int = 4):
