@@ -160,3 +160,23 @@ def test_run_writes_the_deformed_figure(result, tmp_path):
 def test_run_figures_follow_what_the_result_holds(tmp_path):
     rigid = eyelens.solve({"eye": {"model": "rigid"}})  # no eye fields, no surface displacement
     assert [p.name for p in results.write_run_figures(rigid, tmp_path)] == ["standard.png"]
+
+
+def test_zero_lines_are_matplotlibs_contour_of_the_same_grid(result, tmp_path, monkeypatch):
+    from matplotlib.figure import Figure
+
+    ras = Raster.of(result.fields)
+    img = ras.sample(result.fields["u_n"])
+    assert img.min() < 0 < img.max()  # the baseline's u_n changes sign: there is a line to compare
+    r0, r1, z0, z1 = ras.extent
+    nz, nr = ras.shape
+    rr, zz = r0 + (r1 - r0) / nr * (np.arange(nr) + 0.5), z0 + (z1 - z0) / nz * (np.arange(nz) + 0.5)
+    ref = Figure().subplots().contour(rr, zz, img, levels=[0.0]).get_paths()[0]
+    got = ras.zero_lines(img)
+    # the same generator and options: the same vertices, to rounding in the last bits (matplotlib
+    # converts the coordinates on its way to contourpy; 1e-12 cm is ~1e-10 of a pixel)
+    np.testing.assert_allclose(np.concatenate([p.vertices for p in got]), ref.vertices, rtol=0, atol=1e-12)
+    figs = capture(monkeypatch, results)
+    results.standard_figure(result, tmp_path / "s.png", ras)
+    drawn = [c for ax in figs[0].axes[3:] for c in ax.collections if c.get_gid() == "zero"]
+    assert len(drawn) == 3 and all(c.get_paths() for c in drawn)  # u_r, u_z, u_n all change sign

@@ -2,12 +2,15 @@
 
 Filled contours of a 20k-triangle mesh cost ~0.1 s per panel to build and draw; the same field
 sampled on a pixel grid and drawn with ``imshow`` costs a few milliseconds, and bilinear
-resampling keeps it smooth (no contour bands). The sampling is linear on the four straight
+resampling keeps it smooth (no contour bands); the zero level curves come from the same grid. The sampling is linear on the four straight
 sub-triangles of each 6-node triangle, the resolution of the old filled contours.
 """
 from __future__ import annotations
 
+import contourpy
 import numpy as np
+from matplotlib.collections import PathCollection
+from matplotlib.path import Path
 
 from .style import colour_key, symmetric_limit
 
@@ -63,12 +66,21 @@ class Raster:
         im = ax.imshow(img, origin="lower", extent=self.extent, cmap=cmap or ("RdBu_r" if signed else "viridis"),
                        vmin=lo, vmax=hi, interpolation="bilinear", aspect="equal")
         if signed and img.min() < 0 < img.max():
-            r0, r1, z0, z1 = self.extent
-            rr = np.linspace(r0, r1, self.shape[1] + 1)[:-1] + 0.5 * (r1 - r0) / self.shape[1]
-            zz = np.linspace(z0, z1, self.shape[0] + 1)[:-1] + 0.5 * (z1 - z0) / self.shape[0]
-            ax.contour(rr, zz, img, levels=[0.0], colors="k", linewidths=0.7)
+            ax.add_collection(PathCollection(self.zero_lines(img), facecolors="none", edgecolors="k",
+                                             linewidths=0.7, gid="zero"), autolim=False)
         colour_key(ax, im, label)
         return im
+
+    def zero_lines(self, img) -> list[Path]:
+        """The level curves 0 of the grid values ``img``, paths in (r, z), by contourpy,
+        the generator ``Axes.contour`` calls (its default algorithm and corner mask: the same lines,
+        without the ~7 ms of building a ContourSet per panel, bench/results/figure_speed.md)."""
+        r0, r1, z0, z1 = self.extent
+        rr = np.linspace(r0, r1, self.shape[1] + 1)[:-1] + 0.5 * (r1 - r0) / self.shape[1]
+        zz = np.linspace(z0, z1, self.shape[0] + 1)[:-1] + 0.5 * (z1 - z0) / self.shape[0]
+        gen = contourpy.contour_generator(rr, zz, img, name="mpl2014", corner_mask=True,
+                                          line_type=contourpy.LineType.SeparateCode)
+        return [Path(points, codes) for points, codes in zip(*gen.lines(0.0))]
 
 
 def _locate(p, sub, origin, step, shape):

@@ -54,9 +54,10 @@ def colour_key(ax, mappable, label):
     fig.add_artist(Rectangle((x0, y0), w, h, transform=fig.transFigure, fill=False, lw=0.8, ec="k"))
     tick = 0.05 / w_in
     ticks = _ticks_within(lo, hi, 4)
-    for v, text in zip(ticks, _tick_labels(ticks)):  # every label whole: no "+1e3" above the bar
-        y = y0 + h * (v - lo) / (hi - lo)
-        fig.add_artist(Line2D([x0 + w, x0 + w + tick], [y, y], transform=fig.transFigure, lw=0.8, color="k"))
+    ys = [y0 + h * (v - lo) / (hi - lo) for v in ticks]
+    fig.add_artist(Line2D(np.tile([x0 + w, x0 + w + tick, np.nan], len(ys)), np.repeat(ys, 3),
+                          transform=fig.transFigure, lw=0.8, color="k"))  # one line, NaN between the ticks
+    for y, text in zip(ys, _tick_labels(ticks)):  # every label whole: no "+1e3" above the bar
         fig.text(x0 + w + 1.5 * tick, y, text, va="center", fontsize=9)
     fig.text(x0 + w / 2, y0 + h + 0.006, label, ha="center", va="bottom", fontsize=9)  # the unit, on top
     return bar
