@@ -7,6 +7,7 @@ import sys
 import textwrap
 
 import matplotlib.tri as mtri
+from matplotlib.lines import Line2D
 import numpy as np
 import pytest
 
@@ -76,11 +77,9 @@ def test_standard_figure_states_units_scene_edge_and_sign(result, tmp_path, monk
     np.testing.assert_array_equal(p_line.get_ydata(), units.pa(result.lens["p"]))
     # the tick labels read as the values (no "1e-5" or "+30" above the axis), inside the view
     labels = [t for t in ax_b.texts if t.get_gid() == "yticklabel"]
-    ticks = next(line for line in ax_b.get_children() if getattr(line, "get_gid", None) and line.get_gid() == "ytick")
+    ticks = next(c for c in ax_b.get_children() if isinstance(c, Line2D) and c.get_gid() == "ytick")
     assert len(labels) >= 3
     np.testing.assert_array_equal([float(t.get_text().replace("\u2212", "-")) for t in labels], ticks.get_ydata())
-    lo, hi = ax_b.get_ylim()
-    assert all(lo <= y <= hi for y in ticks.get_ydata())
     edge = [line.get_xdata()[0] for line in ax_c.get_lines() if line.get_linestyle() == "--"
             and np.ptp(line.get_xdata()) == 0]
     assert result.summary["R_lens_edge"] in edge
@@ -180,3 +179,22 @@ def test_zero_lines_are_matplotlibs_contour_of_the_same_grid(result, tmp_path, m
     results.standard_figure(result, tmp_path / "s.png", ras)
     drawn = [c for ax in figs[0].axes[3:] for c in ax.collections if c.get_gid() == "zero"]
     assert len(drawn) == 3 and all(c.get_paths() for c in drawn)  # u_r, u_z, u_n all change sign
+
+
+def test_field_panels_keep_their_frame_and_draw_their_own_ticks(result, tmp_path, monkeypatch):
+    figs = capture(monkeypatch, results)
+    results.stresses_figure(result, tmp_path / "t.png")  # saved: every artist has its final place
+    for ax in figs[0].axes:
+        box = ax.get_window_extent()
+        # matplotlib sets a spine's position when it builds the first Tick; these axes build none,
+        # so a spine left unset would be drawn in data coordinates (x = 1 cm), not on the frame
+        right = ax.spines.right.get_transform().transform(ax.spines.right.get_path().vertices)
+        assert np.allclose(right[:, 0], box.x1)
+        assert ax.xaxis.majorTicks == [] and ax.yaxis.minorTicks == []  # no Tick objects built
+        for name, axis in (("x", ax.xaxis), ("y", ax.yaxis)):
+            marks = [c for c in ax.get_children() if isinstance(c, Line2D) and c.get_gid() == name + "tick"]
+            labels = [t.get_text() for t in ax.texts if t.get_gid() == name + "ticklabel"]
+            lo, hi = sorted(axis.get_view_interval())
+            locs = marks[0].get_xdata() if name == "x" else marks[0].get_ydata()
+            eps = 1e-9 * (hi - lo)  # an end tick may be rounded past the view: 1.2000000000000002
+            assert 3 <= len(labels) == len(locs) <= 5 and all(lo - eps <= v <= hi + eps for v in locs)
