@@ -141,8 +141,8 @@ def profile(folder, module, out, pythonpath, version) -> str:
     res = json.loads(p.stdout.splitlines()[-1])
     tot = res.pop("total")
     lines = [f"Profile of one warm drawing of the {version} figures (cProfile, which roughly doubles the "
-             f"times; total {tot:.2f} s; tight_layout measures every text, drawing includes the contours' "
-             "and texts' rendering):", "",
+             f"times; total {tot:.2f} s; the stages overlap: drawing includes the texts and images, creating the "
+             "axes their first ticks):", "",
              "| stage | cumulative [s] | share |", "|---|---:|---:|"]
     lines += [f"| {k} | {v:.3f} | {v / tot:.0%} |" for k, v in res.items() if v > 0]
     return "\n".join(lines)

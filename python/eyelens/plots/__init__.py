@@ -11,7 +11,8 @@ pyplot and never changes ``matplotlib.rcParams`` (settings are applied with ``rc
   and the figures `eyelens run` writes.
 * :mod:`eyelens.plots.deformed`: the deformed lens on the deformed eye (exaggerated).
 * :mod:`eyelens.plots.raster`: fields of the eye as images, the mesh located once per result.
-* :mod:`eyelens.plots.style`: units, colour keys, fixed label positions, the scene caption.
+* :mod:`eyelens.plots.style`: units, colour keys, fixed label positions, ticks drawn without
+  matplotlib's Tick objects, the scene caption.
 * :mod:`eyelens.plots.paper`: the paper's parameter studies (material, thickness, shapes, mesh).
 * :mod:`eyelens.plots.sweep`: a sweep's headline outputs against each swept parameter.
 * :mod:`eyelens.plots.fit`: a lens fit's normalised criteria and the profiles under each lens.

@@ -1,7 +1,8 @@
 """What the figures of a result share: the stress unit, colour keys, panel letters, the scene caption.
 
 Layouts are fixed fractions of the figure, not computed by a layout engine: tight layout
-measures every text of every axes and was 38 % of the time of the figures of a run.
+measures every text of every axes and was 38 % of the time of the figures of a run. Ticks are
+drawn as plain markers and texts on axes that build no Tick objects (:class:`OwnTicksAxes`).
 """
 from __future__ import annotations
 
