@@ -64,8 +64,9 @@ def deformed_figure(result, path) -> Path:
     free_ante = _band(free_post, tau)
 
     fig = Figure(figsize=(13, 5.6))
-    ax_a, ax_b = fig.subplots(1, 2, subplot_kw=dict(axes_class=OwnTicksAxes), gridspec_kw=dict(left=0.06, right=0.985, top=0.88, bottom=0.16,
-                                                     wspace=0.18, width_ratios=(1.0, 1.25)))
+    ax_a, ax_b = fig.subplots(1, 2, subplot_kw=dict(axes_class=OwnTicksAxes),
+                              gridspec_kw=dict(left=0.06, right=0.985, top=0.88, bottom=0.16, wspace=0.18,
+                                               width_ratios=(1.0, 1.25)))
     z_b = geo.eye.z_bottom
     r_ref = np.linspace(0.0, geo.eye.R_eye, 400)
     for ax in (ax_a, ax_b):

@@ -2,8 +2,9 @@
 
 Filled contours of a 20k-triangle mesh cost ~0.1 s per panel to build and draw; the same field
 sampled on a pixel grid and drawn with ``imshow`` costs a few milliseconds, and bilinear
-resampling keeps it smooth (no contour bands); the zero level curves come from the same grid. The sampling is linear on the four straight
-sub-triangles of each 6-node triangle, the resolution of the old filled contours.
+resampling keeps it smooth (no contour bands); the zero level curves come from the same grid.
+The sampling is linear on the four straight sub-triangles of each 6-node triangle, the
+resolution of the old filled contours.
 """
 from __future__ import annotations
 

@@ -14,7 +14,8 @@ from matplotlib.figure import Figure
 from .. import units
 from . import save
 from .raster import Raster
-from .style import OwnTicksAxes, colour_key, fix_positions, panel_label, scene_caption, scene_of, stress_unit, symmetric_limit
+from .style import (OwnTicksAxes, colour_key, fix_positions, panel_label, scene_caption, scene_of, stress_unit,
+                    symmetric_limit)
 
 DPI = 100
 SIGN = "u_n < 0: inward"

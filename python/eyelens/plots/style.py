@@ -66,8 +66,8 @@ def colour_key(ax, mappable, label):
 
 class _NoTickObjects:
     """An axis that starts with no Tick objects: matplotlib builds one major and one minor tick
-    per axis when an axes is created (5 artists each, a deep-copied marker style among them),
-    ~0.04 s of the 24 axes of the two figures of a run. Ticks a locator asks for are still
+    per axis when an axes is created (5 artists each, a deep-copied marker style among them;
+    48 ticks for the 24 axes of the two figures of a run). Ticks a locator asks for are still
     created on demand; the figures here draw theirs with :func:`_draw_ticks`."""
 
     def reset_ticks(self):
@@ -126,10 +126,11 @@ def fix_positions(fig, ticks: int = 4):
 def _draw_ticks(ax, axis, n):
     """At most n + 1 round ticks inside the axis' view, drawn as one line of tick markers and a
     text per label, in place of matplotlib's ticks (5 artists each, a deep-copied marker style
-    among them: ~0.1 s of the two figures of a run, bench/results/figure_speed.md).
+    among them: creating them was 39 % of a profile of the two figures of a run,
+    bench/results/figure_speed.md).
 
     The axis keeps no ticks of its own (a NullLocator), so the view must be final: it is read
-    here and frozen. Labels are whole numbers, never an offset or a power of ten above the axis.
+    here and frozen. Labels are the values themselves, never an offset or a power of ten above the axis.
     The markers and texts carry gid ``"xtick"``/``"ytick"`` and ``"xticklabel"``/``"yticklabel"``.
     """
     x = axis is ax.xaxis
