@@ -9,13 +9,14 @@ from eyelens import folders
 from eyelens.sweep import folder as sweep_folder
 
 
-def test_one_scan_of_the_case_folders_per_run_not_per_case(tmp_path, monkeypatch):
+def test_two_scans_of_the_case_folders_per_run_not_one_per_case(tmp_path, monkeypatch):
     scans = []
     real = folders.remove_stale_stages
     monkeypatch.setattr(folders, "remove_stale_stages", lambda *a, **k: (scans.append(a), real(*a, **k))[1])
     run = run_sweep(_sweep(8), tmp_path / "o", case_fn=fake_case, workers=0, progress=False)
     assert run.computed == 8
-    assert [a[0] for a in scans] == [tmp_path / "o" / "cases"]  # when the sweep took the folder
+    # when the sweep took the folder, and when it let it go (what workers that died meanwhile left)
+    assert [a[0] for a in scans] == [tmp_path / "o" / "cases"] * 2
 
 
 def test_a_costly_table_is_rewritten_less_often(tmp_path, monkeypatch):

@@ -89,6 +89,9 @@ class SweepFolder:
 
     def unlock(self):
         if self._lock_file:
+            # Once more at the end, still locked: a worker that died during the run (or a killed
+            # run's worker that outlived the first scan) left its staging folder behind.
+            folders.remove_stale_stages(self.cases_dir)
             self._lock_file.close()
             self._lock_file = None
 
