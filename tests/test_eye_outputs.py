@@ -189,3 +189,11 @@ def test_bad_calls(shape, mesh):
         eye.strip(u, shape, depths=[0.0], r=[0.2], average_depth=0.0)
     with pytest.raises(ParameterError, match="tol"):
         eye.evaluate(mesh.points, [[0.1, -0.1]], tol=0.5)
+
+
+def test_strip_average_rule_is_numpys_gauss_legendre_bit_for_bit():
+    # The strip average's 4-point rule is written out to keep numpy.polynomial off the cold path;
+    # it must stay exactly the rule it replaced (rel_S_eff would move in the last bits otherwise).
+    from eyelens import eye as eye_module
+    x, w = np.polynomial.legendre.leggauss(4)
+    assert np.array_equal(eye_module._GAUSS4_X, x) and np.array_equal(eye_module._GAUSS4_W, w)

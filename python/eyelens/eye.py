@@ -26,6 +26,11 @@ STRIP_AVERAGE_DEPTH = 0.02
 #: inside the true surface; the P2 edges deviate from it by up to ~1e-3 of the element size on
 #: coarse meshes (limbus, where h''' is large), so 2e-2 finds every foot point.
 STRIP_TOL = 0.02
+# 4-point Gauss-Legendre nodes and weights on [-1, 1] for the strip average: the values of
+# numpy.polynomial.legendre.leggauss(4), bit for bit (a test checks), without importing
+# numpy.polynomial on every solve (~8 ms on a cold start).
+_GAUSS4_X = np.array([-0.8611363115940526, -0.33998104358485626, 0.33998104358485626, 0.8611363115940526])
+_GAUSS4_W = np.array([0.34785484513745357, 0.6521451548625464, 0.6521451548625464, 0.34785484513745357])
 
 
 def _int_array(mesh, name: str, ncols: int | None, n_nodes: int) -> np.ndarray:
@@ -295,7 +300,7 @@ class Eye:
         tn, tt = _tensor_components(Sd, n[:, :, None], t[:, :, None])
         # Strip average: composite 4-point Gauss on 16 pieces; S_eff is piecewise smooth in d
         # (kinks at element boundaries), so the pieces keep the quadrature error small.
-        x, w = np.polynomial.legendre.leggauss(4)
+        x, w = _GAUSS4_X, _GAUSS4_W
         edges = np.linspace(0, a, 17)
         dq = (0.5 * (edges[:-1, None] + edges[1:, None]) + 0.5 * np.diff(edges)[:, None] * x).ravel()
         wq = (0.5 * np.diff(edges)[:, None] * w).ravel()

@@ -9,7 +9,6 @@ import datetime
 import functools
 import platform
 import sys
-from importlib import metadata
 
 from . import _version
 
@@ -19,12 +18,12 @@ def _static() -> dict:
     import numpy
 
     from . import _core
+    # Without importing gmsh (tens of ms; a rigid eye never meshes) or importlib.metadata (~19 ms
+    # on a cold start): the same reading of gmsh's dist-info name that keys the mesh cache.
+    from .meshing.cache import _gmsh_version
 
     build = dict(_core.build_info())
-    try:
-        gmsh = metadata.version("gmsh")  # without importing gmsh (tens of ms; a rigid eye never meshes)
-    except metadata.PackageNotFoundError:
-        gmsh = None
+    gmsh = _gmsh_version()
     return {**numbers_version(), "git_commit": build.pop("git_commit"), "git_dirty": build.pop("git_dirty"),
             **build, "gmsh": gmsh, "numpy": numpy.__version__, "python": platform.python_version(),
             "platform": platform.platform(), "machine": platform.machine(),

@@ -23,20 +23,37 @@ and memory check), :mod:`.gmsh_driver` (gmsh itself), :mod:`.assemble` (the chec
 """
 from __future__ import annotations
 
+import importlib
+
 from ..errors import ParameterError
 from ..geometry import EyeShape
 from ..mesh import Mesh
 from ..scene import check_key, default
-from .assemble import _assemble
-from .gmsh_driver import _GMSH_LOCK, _run_gmsh, spline_spacing
 from .sizes import (BYTES_PER_VERTEX, INTERIOR_CAP, INTERIOR_RATIO, MAX_VERTICES, MEMORY_ENV,
                     MEMORY_FRACTION, SURFACE_CAP, SURFACE_RATIO, _check_cost, _check_sizes, _Sizes,
                     available_memory, memory_limit)
-from .surface import _pieces
 
 __all__ = ["mesh_eye", "spline_spacing", "memory_limit", "available_memory", "MAX_VERTICES",
            "BYTES_PER_VERTEX", "MEMORY_FRACTION", "MEMORY_ENV", "SURFACE_RATIO", "INTERIOR_RATIO",
            "SURFACE_CAP", "INTERIOR_CAP"]
+
+
+# Imported on first use: the gmsh driver and the assembly of its output are needed only when a
+# mesh is built, and a cache hit imports this package for .cache alone (~10 ms of imports saved).
+_LAZY = {"spline_spacing": "gmsh_driver", "_run_gmsh": "gmsh_driver", "_GMSH_LOCK": "gmsh_driver",
+         "_assemble": "assemble", "_pieces": "surface"}
+
+
+def __getattr__(name):
+    if name not in _LAZY:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
+    globals()[name] = value  # once imported, an ordinary attribute (which a test may patch)
+    return value
+
+
+def _lazy(name):
+    return globals()[name] if name in globals() else __getattr__(name)
 
 
 def mesh_eye(eye: EyeShape, size: float | None = None, *, surface_size: float | None = None,
@@ -93,10 +110,10 @@ def mesh_eye(eye: EyeShape, size: float | None = None, *, surface_size: float | 
     curved = check_key("mesh.curved", curved)
     s = _check_sizes(eye, size, surface_size, interior_size, lens_zone, growth, tuple(breakpoints))
     _check_cost(eye, s)
-    pieces = _pieces(eye, s.lens_zone, tuple(breakpoints))
-    with _GMSH_LOCK:
-        raw = _run_gmsh(eye, pieces, s)
-    return _assemble(eye, pieces, raw, _meta(eye, s, pieces, bool(curved)))
+    pieces = _lazy("_pieces")(eye, s.lens_zone, tuple(breakpoints))
+    with _lazy("_GMSH_LOCK"):
+        raw = _lazy("_run_gmsh")(eye, pieces, s)
+    return _lazy("_assemble")(eye, pieces, raw, _meta(eye, s, pieces, bool(curved)))
 
 
 def _meta(eye, s: _Sizes, pieces, curved: bool) -> dict:
