@@ -171,7 +171,9 @@ class Result(Mapping):
         compress = self.scene.get("output", {}).get("npz_compress", default("output.npz_compress"))
         (np.savez_compressed if compress else np.savez)(d / "result.npz", **arrays)
         if vtu and "points" in self.fields:
-            self.to_meshio().write(d / "fields.vtu")
+            # Uncompressed: zlib took 0.15 s of a 0.5 s balanced run for a file 1.5x smaller
+            # (1.2 vs 1.8 MB; bench/results/cold_start.md).
+            self.to_meshio().write(d / "fields.vtu", compression=None)
 
     @staticmethod
     def load(folder) -> "Result":
