@@ -2,7 +2,8 @@
 
 The peer (``bench/peer/``) is the coupled solver as the paper describes it: a FreeFem++ script
 run once per coupling iteration for the eye (files in between), the lens in Python with
-scipy, the staggered loop in Python. This script runs eyelens and the peer on the same scene
+scipy, the staggered loop in Python. The persistent mesh cache is off (``EYELENS_NO_CACHE=1``):
+a cold eyelens run meshes with gmsh. This script runs eyelens and the peer on the same scene
 and the same mesh, one after the other in one process, and reports
 
 * agreement: u_n on Gamma_out (relative to max |u_n|), p on the lens grid (relative to max |p|),
@@ -34,6 +35,7 @@ BENCH = Path(__file__).resolve().parent
 sys.path.insert(0, str(BENCH))
 
 import eyelens  # noqa: E402
+from eyelens.meshing.cache import OFF_ENV  # noqa: E402
 from peer import ffmesh, shapes  # noqa: E402
 from peer.coupling import run as run_peer  # noqa: E402
 from peer.freefem_eye import FreeFemEye, find_freefem  # noqa: E402
@@ -200,7 +202,8 @@ def table(scene, mesh, peers, els, warms, agree, load) -> str:
         f"{'exact (Gauss factors on the jump edge)' if p.exact_jump else 'smeared by the 5-point Gauss rule'}.",
         f"Machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}, "
         f"load average {load[0]:.1f} before / {load[1]:.1f} after; best of {len(peers)} peer and "
-        f"{len(els)} eyelens runs (interleaved).",
+        f"{len(els)} eyelens runs (interleaved); persistent mesh cache off ({OFF_ENV}=1), so a cold eyelens run "
+        "meshes with gmsh.",
         "",
         "| quantity | peer (FreeFem++ + scipy) | eyelens |",
         "|---|---|---|",
@@ -239,6 +242,9 @@ def main(argv=None):
     if find_freefem() is None:
         sys.exit("FreeFem++ not found on PATH (set $FREEFEM)")
 
+    # The cold eyelens runs mesh with gmsh, as their label says: the persistent mesh cache would
+    # otherwise read the mesh of the first run from disk ("without mesh generation" shows that case).
+    os.environ[OFF_ENV] = "1"
     scene = make_scene(args.accuracy, args.size, args.stresses, args.relaxation)
     mesh = eyelens_mesh(scene)
     with tempfile.TemporaryDirectory(prefix="peer_freefem_") as tmp:
