@@ -32,6 +32,9 @@ Eigen::Vector2d project_to_reference(Eigen::Vector2d p) {
     return best;
 }
 
+constexpr int kLeafSize = 8;   // split a node listing more elements than this
+constexpr int kMaxDepth = 30;  // a guard only: the finest mesh is far coarser than 2^-30 of its box
+
 }  // namespace
 
 PointLocator::PointLocator(const P2Mesh& mesh) : mesh_(mesh) {
@@ -45,50 +48,88 @@ PointLocator::PointLocator(const P2Mesh& mesh) : mesh_(mesh) {
         const double pad = bulge(X) + kMaxTol * diam_[e];
         box[e] << lo(0) - pad, hi(0) + pad, lo(1) - pad, hi(1) + pad;
     }
-    double rmin = std::numeric_limits<double>::infinity(), rmax = -rmin, zmin = rmin, zmax = -rmin;
+    r0_ = z0_ = std::numeric_limits<double>::infinity();
+    r1_ = z1_ = -r0_;
     for (const auto& b : box) {
-        rmin = std::min(rmin, b(0)); rmax = std::max(rmax, b(1));
-        zmin = std::min(zmin, b(2)); zmax = std::max(zmax, b(3));
+        r0_ = std::min(r0_, b(0)); r1_ = std::max(r1_, b(1));
+        z0_ = std::min(z0_, b(2)); z1_ = std::max(z1_, b(3));
     }
-    // About one element per cell on average.
-    const double area = (rmax - rmin) * (zmax - zmin);
-    cell_ = std::sqrt(area / std::max(M, 1));
-    r0_ = rmin; z0_ = zmin;
-    nr_ = std::max(1, static_cast<int>(std::ceil((rmax - rmin) / cell_)));
-    nz_ = std::max(1, static_cast<int>(std::ceil((zmax - zmin) / cell_)));
-    auto cells = [&](const Eigen::Vector4d& b, auto&& f) {
-        const int i0 = std::clamp(static_cast<int>((b(0) - r0_) / cell_), 0, nr_ - 1);
-        const int i1 = std::clamp(static_cast<int>((b(1) - r0_) / cell_), 0, nr_ - 1);
-        const int j0 = std::clamp(static_cast<int>((b(2) - z0_) / cell_), 0, nz_ - 1);
-        const int j1 = std::clamp(static_cast<int>((b(3) - z0_) / cell_), 0, nz_ - 1);
-        for (int j = j0; j <= j1; ++j)
-            for (int i = i0; i <= i1; ++i) f(j * nr_ + i);
+    // The mesh is strongly graded (elements at the surface are ~100x smaller than at the
+    // bottom), so a uniform grid sized by the mean element listed ~44 elements per cell near
+    // the surface; the tree refines until a leaf lists few elements, wherever they are small.
+    std::vector<int> all(M);
+    for (int e = 0; e < M; ++e) all[e] = e;
+    nodes_.emplace_back();
+    auto build = [&](auto&& self, int node, double r0, double r1, double z0, double z1, const std::vector<int>& list,
+                     int depth) -> void {
+        const double rm = 0.5 * (r0 + r1), zm = 0.5 * (z0 + z1);
+        std::vector<int> sub[4];
+        bool progress = false;
+        if (static_cast<int>(list.size()) > kLeafSize && depth < kMaxDepth) {
+            for (int k = 0; k < 4; ++k) {
+                const double a0 = k & 1 ? rm : r0, a1 = k & 1 ? r1 : rm;
+                const double c0 = k & 2 ? zm : z0, c1 = k & 2 ? z1 : zm;
+                for (int e : list)  // closed boxes: a point on a split line meets both sides' elements
+                    if (box[e](0) <= a1 && box[e](1) >= a0 && box[e](2) <= c1 && box[e](3) >= c0) sub[k].push_back(e);
+                progress = progress || sub[k].size() < list.size();
+            }
+        }
+        if (!progress) {  // a leaf: splitting would not shorten any list
+            nodes_[node].begin = static_cast<int>(items_.size());
+            items_.insert(items_.end(), list.begin(), list.end());
+            nodes_[node].end = static_cast<int>(items_.size());
+            return;
+        }
+        const int child = static_cast<int>(nodes_.size());
+        nodes_[node].child = child;
+        nodes_.resize(nodes_.size() + 4);
+        for (int k = 0; k < 4; ++k)
+            self(self, child + k, k & 1 ? rm : r0, k & 1 ? r1 : rm, k & 2 ? zm : z0, k & 2 ? z1 : zm, sub[k], depth + 1);
     };
-    start_.assign(static_cast<size_t>(nr_) * nz_ + 1, 0);
-    for (int e = 0; e < M; ++e) cells(box[e], [&](int c) { ++start_[c + 1]; });
-    for (size_t c = 1; c < start_.size(); ++c) start_[c] += start_[c - 1];
-    items_.resize(start_.back());
-    std::vector<int> fill(start_.begin(), start_.end() - 1);
-    for (int e = 0; e < M; ++e) cells(box[e], [&](int c) { items_[fill[c]++] = e; });
+    build(build, 0, r0_, r1_, z0_, z1_, all, 0);
 }
 
-// False when (r, z) lies farther than pad outside the straight triangle of the corners: then it
-// is farther than pad - bulge from the curved element too (see the constructor), and the Newton
-// inversion can be skipped. Bucket cells near the finely meshed surface list tens of elements;
-// without this test each point paid a Newton solve per candidate (36k strip points took ~1 s).
-static bool near_straight_triangle(const p2::Nodes& X, const Eigen::Vector2d& target, double pad) {
+const PointLocator::Node* PointLocator::leaf(double r, double z) const {
+    if (!(r >= r0_ && r <= r1_ && z >= z0_ && z <= z1_)) return nullptr;  // NaN too
+    double r0 = r0_, r1 = r1_, z0 = z0_, z1 = z1_;
+    const Node* n = &nodes_[0];
+    while (n->child >= 0) {
+        // The same midpoints and the same side for a point on them as in the constructor.
+        const double rm = 0.5 * (r0 + r1), zm = 0.5 * (z0 + z1);
+        const bool hi_r = r >= rm, hi_z = z >= zm;
+        (hi_r ? r0 : r1) = rm;
+        (hi_z ? z0 : z1) = zm;
+        n = &nodes_[n->child + (hi_r ? 1 : 0) + (hi_z ? 2 : 0)];
+    }
+    return n;
+}
+
+int PointLocator::candidates(double r, double z) const {
+    const Node* n = leaf(r, z);
+    return n ? n->end - n->begin : 0;
+}
+
+// The least signed distance of (r, z) inside the edges of the straight triangle of the corners
+// (negative outside); NaN for a degenerate triangle. A point more than pad outside is farther
+// than pad - bulge from the curved element too (see the constructor), so its Newton inversion can
+// be skipped; one more than bulge inside lies in the curved element.
+static double straight_margin(const p2::Nodes& X, const Eigen::Vector2d& target) {
+    double margin = std::numeric_limits<double>::infinity();
     for (int k = 0; k < 3; ++k) {
         const Eigen::Vector2d a = X.row(k), b = X.row((k + 1) % 3), c = X.row((k + 2) % 3);
         const Eigen::Vector2d d = b - a;
         const double len = d.norm();
-        // Signed distance of the target outside edge ab (positive on the side away from c).
         const double cross_t = d(0) * (target(1) - a(1)) - d(1) * (target(0) - a(0));
         const double cross_c = d(0) * (c(1) - a(1)) - d(1) * (c(0) - a(0));
-        if (!(len > 0) || cross_c == 0) return true;  // degenerate: let Newton decide
-        const double outside = -std::copysign(1.0, cross_c) * cross_t / len;
-        if (outside > pad) return false;
+        if (!(len > 0) || cross_c == 0) return std::numeric_limits<double>::quiet_NaN();
+        margin = std::min(margin, std::copysign(1.0, cross_c) * cross_t / len);
     }
-    return true;
+    return margin;
+}
+
+static bool near_straight_triangle(const p2::Nodes& X, const Eigen::Vector2d& target, double pad) {
+    const double m = straight_margin(X, target);
+    return !(m < -pad);  // degenerate (NaN): let Newton decide
 }
 
 bool PointLocator::try_element(int e, double r, double z, double tol, Hit& hit, double& dist) const {
@@ -127,12 +168,24 @@ bool PointLocator::try_element(int e, double r, double z, double tol, Hit& hit, 
 PointLocator::Hit PointLocator::locate(double r, double z, double tol) const {
     Hit best;
     tol = std::min(tol, kMaxTol);
-    if (!std::isfinite(r) || !std::isfinite(z)) return best;
-    const double fi = (r - r0_) / cell_, fj = (z - z0_) / cell_;
-    if (fi < 0 || fj < 0 || fi >= nr_ || fj >= nz_) return best;
-    const int c = static_cast<int>(fj) * nr_ + static_cast<int>(fi);
+    const Node* n = leaf(r, z);
+    if (!n) return best;
+    // Most points lie deeper inside one element than its bulge: inside that curved element and,
+    // elements not overlapping, in no other, so the scan below would return it. Go to it
+    // directly, without a Newton solve on each neighbour near the point.
+    const Eigen::Vector2d target(r, z);
+    for (int k = n->begin; k < n->end; ++k) {
+        const int e = items_[k];
+        const p2::Nodes X = element_nodes(mesh_, e);
+        if (straight_margin(X, target) > bulge(X) + 1e-9 * diam_[e]) {  // 1e-9 diam: round-off margin
+            Hit h;
+            double d;
+            if (try_element(e, r, z, tol, h, d) && d == 0) return h;
+            break;  // Newton disagrees (not expected): the full scan decides
+        }
+    }
     double best_d = std::numeric_limits<double>::infinity();
-    for (int k = start_[c]; k < start_[c + 1]; ++k) {
+    for (int k = n->begin; k < n->end; ++k) {
         Hit h;
         double d;
         if (try_element(items_[k], r, z, tol, h, d) && d < best_d) {

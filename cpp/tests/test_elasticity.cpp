@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
+#include <algorithm>
 #include <cmath>
 #include <functional>
 #include <random>
@@ -12,6 +13,7 @@
 #include "elasticity.hpp"
 #include "errors.hpp"
 #include "p2_element.hpp"
+#include "point_locator.hpp"
 #include "quadrature.hpp"
 #include "stress.hpp"
 #include "test_eyes.hpp"
@@ -300,6 +302,45 @@ TEST(PointEvaluation, ReproducesCoordinatesInsideOnBoundaryAndNaNOutside) {
     Eigen::MatrixX2d far(2, 2);
     far << 5.0, 5.0, -1.0, 0.2;
     EXPECT_TRUE(evaluate_at_points(eye, m.points, far).array().isNaN().all());
+}
+
+// Quarter annulus e^-4 <= rho <= 1 graded like the eye meshes: elements are isotropic and their
+// size is proportional to rho, 55x smaller on the inner arc than on the outer one.
+Eigen::Vector2d graded_annulus(double s, double t) {
+    const double rho = std::exp(-4 * (1 - t)), phi = (1 - s) * M_PI / 2;
+    return {rho * std::cos(phi), rho * std::sin(phi)};
+}
+
+TEST(PointLocator, LocatedPointsInsideTheirElementOthersNotFoundFewCandidatesOnAGradedMesh) {
+    const P2Mesh m = square_mesh(24, graded_annulus, Layout::Annulus);
+    const PointLocator loc(m);
+    std::mt19937 gen(11);
+    std::uniform_real_distribution<double> U(0, 1);
+    int most = 0;
+    for (int k = 0; k < 2000; ++k) {
+        // Half the points within 2 % of the inner arc, where the elements are smallest.
+        const Eigen::Vector2d p = graded_annulus(U(gen), k % 2 ? U(gen) : 0.02 * U(gen));
+        const auto hit = loc.locate(p(0), p(1));
+        ASSERT_GE(hit.element, 0) << k;
+        EXPECT_GE(hit.xi, 0);
+        EXPECT_GE(hit.eta, 0);
+        EXPECT_LE(hit.xi + hit.eta, 1);
+        const p2::Shape s = p2::shape(hit.xi, hit.eta);
+        // 1e-12: Newton stops at a step of 1e-14 in reference coordinates, times diameters <= 1.
+        EXPECT_LT((element_nodes(m, hit.element).transpose() * s.N - p).norm(), 1e-12) << k;
+        most = std::max(most, loc.candidates(p(0), p(1)));
+    }
+    // A leaf lists at most 8 elements unless splitting it shortens no list, i.e. where the
+    // padded boxes of the elements around a vertex all meet; a uniform grid sized by the mean
+    // element area lists tens of elements per cell along the inner arc of this mesh.
+    EXPECT_LE(most, 16);
+    // Outside: in the hole, beyond the outer arc, left of the axis, far away, not a number.
+    const double hole = 0.5 * std::exp(-4.0);
+    const double outside[][2] = {{hole * 0.6, hole * 0.8}, {0.8, 0.8}, {-0.1, 0.5}, {5, 5}, {NAN, 0.5}, {0.5, INFINITY}};
+    for (const auto& q : outside) {
+        EXPECT_EQ(loc.locate(q[0], q[1]).element, -1) << q[0] << ", " << q[1];
+    }
+    EXPECT_EQ(loc.candidates(5, 5), 0);
 }
 
 TEST(Stress, FiniteOnTheAxisAndHoopLimitThere) {
