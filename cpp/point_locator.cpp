@@ -41,11 +41,13 @@ PointLocator::PointLocator(const P2Mesh& mesh) : mesh_(mesh) {
     const int M = static_cast<int>(mesh.triangles.size());
     std::vector<Eigen::Vector4d> box(M);  // rmin, rmax, zmin, zmax
     diam_.resize(M);
+    bulge_.resize(M);
     for (int e = 0; e < M; ++e) {
         const p2::Nodes X = element_nodes(mesh, e);
         const Eigen::Vector2d lo = X.colwise().minCoeff(), hi = X.colwise().maxCoeff();
         diam_[e] = (hi - lo).norm();
-        const double pad = bulge(X) + kMaxTol * diam_[e];
+        bulge_[e] = bulge(X);
+        const double pad = bulge_[e] + kMaxTol * diam_[e];
         box[e] << lo(0) - pad, hi(0) + pad, lo(1) - pad, hi(1) + pad;
     }
     r0_ = z0_ = std::numeric_limits<double>::infinity();
@@ -136,8 +138,9 @@ bool PointLocator::try_element(int e, double r, double z, double tol, Hit& hit, 
     const p2::Nodes X = element_nodes(mesh_, e);
     const Eigen::Vector2d target(r, z);
     // 1e-9 * diam: round-off margin, so that points on an edge are never rejected.
-    if (!near_straight_triangle(X, target, bulge(X) + (tol + 1e-9) * diam_[e])) return false;
+    if (!near_straight_triangle(X, target, bulge_[e] + (tol + 1e-9) * diam_[e])) return false;
     Eigen::Vector2d xi(1.0 / 3, 1.0 / 3);
+    double prev = std::numeric_limits<double>::infinity();
     for (int it = 0; it < 40; ++it) {
         const p2::Shape s = p2::shape(xi(0), xi(1));
         const Eigen::Matrix2d J = p2::jacobian(X, s);
@@ -146,7 +149,13 @@ bool PointLocator::try_element(int e, double r, double z, double tol, Hit& hit, 
         xi += d;
         // Far outside the reference triangle the map folds over: not this element.
         if (!xi.allFinite() || xi.cwiseAbs().maxCoeff() > 4) return false;
-        if (d.norm() < 1e-14) break;
+        // Converged, or at the round-off floor: the step in reference coordinates cannot fall below
+        // ~1e-16 |x| / (element size), which is above 1e-14 for the small elements at the surface
+        // (every strip point there used to take all 40 iterations). Below 1e-11 a Newton step that
+        // is not at least halved is round-off, not convergence.
+        const double step = d.norm();
+        if (step < 1e-14 || (step < 1e-11 && step > 0.5 * prev)) break;
+        prev = step;
     }
     // Newton must have found the preimage (to round-off) before we measure the distance.
     const p2::Shape s = p2::shape(xi(0), xi(1));
@@ -168,22 +177,32 @@ bool PointLocator::try_element(int e, double r, double z, double tol, Hit& hit, 
 PointLocator::Hit PointLocator::locate(double r, double z, double tol) const {
     Hit best;
     tol = std::min(tol, kMaxTol);
-    const Node* n = leaf(r, z);
-    if (!n) return best;
     // Most points lie deeper inside one element than its bulge: inside that curved element and,
     // elements not overlapping, in no other, so the scan below would return it. Go to it
-    // directly, without a Newton solve on each neighbour near the point.
+    // directly, without a Newton solve on each neighbour near the point; try first the element
+    // of this thread's previous point (callers pass points in order along lines, such as the
+    // strip's depths below one foot point), which skips the tree as well.
+    thread_local const PointLocator* last_owner = nullptr;
+    thread_local int last_element = -1;
     const Eigen::Vector2d target(r, z);
-    for (int k = n->begin; k < n->end; ++k) {
-        const int e = items_[k];
+    auto clearly_in = [&](int e, Hit& out) {
         const p2::Nodes X = element_nodes(mesh_, e);
-        if (straight_margin(X, target) > bulge(X) + 1e-9 * diam_[e]) {  // 1e-9 diam: round-off margin
-            Hit h;
-            double d;
-            if (try_element(e, r, z, tol, h, d) && d == 0) return h;
-            break;  // Newton disagrees (not expected): the full scan decides
+        if (!(straight_margin(X, target) > bulge_[e] + 1e-9 * diam_[e])) return false;  // 1e-9 diam: round-off
+        double d;
+        return try_element(e, r, z, tol, out, d) && d == 0;
+    };
+    Hit hit;
+    if (last_owner == this && last_element >= 0 && last_element < static_cast<int>(diam_.size()) &&
+        clearly_in(last_element, hit))
+        return hit;
+    const Node* n = leaf(r, z);
+    if (!n) return best;
+    for (int k = n->begin; k < n->end; ++k)
+        if (clearly_in(items_[k], hit)) {
+            last_owner = this;
+            last_element = hit.element;
+            return hit;
         }
-    }
     double best_d = std::numeric_limits<double>::infinity();
     for (int k = n->begin; k < n->end; ++k) {
         Hit h;

@@ -39,7 +39,7 @@ private:
     double r0_ = 0, z0_ = 0, r1_ = 0, z1_ = 0;  // the root's box
     std::vector<Node> nodes_;
     std::vector<int> items_;
-    std::vector<double> diam_;  // element diameters
+    std::vector<double> diam_, bulge_;  // element diameters, bulges (see the .cpp)
     const Node* leaf(double r, double z) const;
     bool try_element(int e, double r, double z, double tol, Hit& hit, double& dist) const;
 };

@@ -343,6 +343,29 @@ TEST(PointLocator, LocatedPointsInsideTheirElementOthersNotFoundFewCandidatesOnA
     EXPECT_EQ(loc.candidates(5, 5), 0);
 }
 
+TEST(PointLocator, PointsInOrderAlongLinesGiveTheSameHitsAsInAnyOrder) {
+    // locate() first tries the element of the previous point: the answer must not depend on it.
+    const P2Mesh m = square_mesh(24, graded_annulus, Layout::Annulus);
+    const PointLocator along(m), shuffled(m);
+    std::vector<Eigen::Vector2d> pts;
+    for (int i = 0; i <= 40; ++i)      // radial lines, inner arc to outer arc, and through the hole
+        for (int j = -5; j <= 200; ++j) pts.push_back(graded_annulus(i / 40.0, j / 200.0));
+    std::vector<int> order(pts.size());
+    for (size_t k = 0; k < order.size(); ++k) order[k] = static_cast<int>(k);
+    std::shuffle(order.begin(), order.end(), std::mt19937(5));
+    std::vector<PointLocator::Hit> a(pts.size()), b(pts.size());
+    for (size_t k = 0; k < pts.size(); ++k) a[k] = along.locate(pts[k](0), pts[k](1));
+    for (int k : order) b[k] = shuffled.locate(pts[k](0), pts[k](1));
+    int found = 0;
+    for (size_t k = 0; k < pts.size(); ++k) {
+        EXPECT_EQ(a[k].element, b[k].element) << k;
+        EXPECT_EQ(a[k].xi, b[k].xi) << k;  // bitwise: the same element, the same Newton iterates
+        EXPECT_EQ(a[k].eta, b[k].eta) << k;
+        found += a[k].element >= 0;
+    }
+    EXPECT_EQ(found, 41 * 201);  // the 5 points per line in the hole are not found, all others are
+}
+
 TEST(Stress, FiniteOnTheAxisAndHoopLimitThere) {
     EyeSolver eye(square_mesh(4, curved), 0.49);
     eye.set_modulus(0.2);
