@@ -40,6 +40,50 @@ B4x12 strain_matrix(const p2::Shape& s, const p2::Mapped& m) {
     return B;
 }
 
+// The pattern of K: every pair of free dofs that share an element, the values zero. The element
+// matrices are then added in place, element by element from 0, the order in which setFromTriplets
+// sums duplicates, so K is bitwise that of a triplet assembly, without the triplets (16 bytes per
+// element-matrix entry), their bucket sort and the transposed copy.
+// free_dof(e, a): the row of local dof a of element e, or -1 for a Dirichlet dof.
+template <class FreeDof>
+void build_pattern(int M, int n, FreeDof free_dof, Eigen::SparseMatrix<double>& K) {
+    auto free_of = [&](int e, int* f) {
+        int k = 0;
+        for (int a = 0; a < 12; ++a)
+            if (const int g = free_dof(e, a); g >= 0) f[k++] = g;
+        return k;
+    };
+    std::vector<int> start(static_cast<size_t>(n) + 1, 0);
+    int f[12];
+    for (int e = 0; e < M; ++e) {
+        const int k = free_of(e, f);
+        for (int b = 0; b < k; ++b) start[f[b] + 1] += k;
+    }
+    for (int j = 0; j < n; ++j) start[j + 1] += start[j];
+    std::vector<int> rows(start[n]), fill(start.begin(), start.end() - 1);
+    for (int e = 0; e < M; ++e) {
+        const int k = free_of(e, f);
+        for (int b = 0; b < k; ++b)
+            for (int a = 0; a < k; ++a) rows[fill[f[b]]++] = f[a];
+    }
+    K.resize(n, n);
+    K.makeCompressed();
+    int nnz = 0;
+    std::vector<int> outer(static_cast<size_t>(n) + 1, 0);
+    for (int j = 0; j < n; ++j) {  // each column sorted and unique, compacted in place
+        int* first = rows.data() + start[j];
+        int* last = rows.data() + start[j + 1];
+        std::sort(first, last);
+        last = std::unique(first, last);
+        for (const int* p = first; p != last; ++p) rows[nnz++] = *p;  // nnz <= start[j]: moves left
+        outer[j + 1] = nnz;
+    }
+    K.resizeNonZeros(nnz);
+    std::copy(outer.begin(), outer.end(), K.outerIndexPtr());
+    std::copy(rows.begin(), rows.begin() + nnz, K.innerIndexPtr());
+    std::fill(K.valuePtr(), K.valuePtr() + nnz, 0.0);
+}
+
 }  // namespace
 
 // Element matrices summed into K; E at the quadrature points from field, or 1.
@@ -48,11 +92,16 @@ void EyeSolver::System::assemble(const Impl& geo, const Eigen::VectorXd* field) 
     const int M = static_cast<int>(geo.mesh.triangles.size());
     const int nq = static_cast<int>(geo.ref.size());
     const Mat4 D1 = elasticity_D(1.0, geo.nu);
-    const bool first = K.nonZeros() == 0;
-    std::vector<Eigen::Triplet<double>> trip;
-    if (first) trip.reserve(static_cast<size_t>(M) * 144);
-    else std::fill(K.valuePtr(), K.valuePtr() + K.nonZeros(), 0.0);
+    if (K.nonZeros() == 0)
+        build_pattern(M, static_cast<int>(geo.free_dofs.size()),
+                      [&](int e, int a) { return geo.free_index[geo.dof(e, a)]; }, K);
+    else
+        std::fill(K.valuePtr(), K.valuePtr() + K.nonZeros(), 0.0);
+    const int* outer = K.outerIndexPtr();
+    const int* inner = K.innerIndexPtr();
+    double* val = K.valuePtr();
     Mat12 Ke;
+    int g[12];
     for (int e = 0; e < M; ++e) {
         const p2::Nodes X = element_nodes(geo.mesh, e);
         Ke.setZero();
@@ -62,22 +111,14 @@ void EyeSolver::System::assemble(const Impl& geo, const Eigen::VectorXd* field) 
             const double Eq = field ? (*field)(static_cast<Eigen::Index>(e) * nq + q) : 1.0;
             Ke.noalias() += (geo.rule->w[q] * m.detJ * m.x(0) * Eq) * (B.transpose() * (D1 * B));
         }
-        for (int a = 0; a < 12; ++a) {
-            const int ga = geo.free_index[geo.dof(e, a)];
-            if (ga < 0) continue;
-            for (int b = 0; b < 12; ++b) {
-                const int gb = geo.free_index[geo.dof(e, b)];
-                if (gb < 0) continue;
-                if (first) trip.emplace_back(ga, gb, Ke(a, b));
-                else K.coeffRef(ga, gb) += Ke(a, b);
-            }
+        for (int a = 0; a < 12; ++a) g[a] = geo.free_index[geo.dof(e, a)];
+        for (int b = 0; b < 12; ++b) {
+            if (g[b] < 0) continue;
+            const int* col = inner + outer[g[b]];
+            const int len = outer[g[b] + 1] - outer[g[b]];
+            for (int a = 0; a < 12; ++a)
+                if (g[a] >= 0) val[outer[g[b]] + (std::lower_bound(col, col + len, g[a]) - col)] += Ke(a, b);
         }
-    }
-    if (first) {
-        const int n = static_cast<int>(geo.free_dofs.size());
-        K.resize(n, n);
-        K.setFromTriplets(trip.begin(), trip.end());
-        K.makeCompressed();
     }
     factorized = false;
     t_assembly = seconds_since(t0);
