@@ -1,6 +1,8 @@
 #include "point_locator.hpp"
 
 #include <algorithm>
+#include <atomic>
+#include <cstdint>
 #include <cmath>
 #include <limits>
 
@@ -37,7 +39,11 @@ constexpr int kMaxDepth = 30;  // a guard only: the finest mesh is far coarser t
 
 }  // namespace
 
-PointLocator::PointLocator(const P2Mesh& mesh) : mesh_(mesh) {
+// Ids from 1: a thread's remembered element belongs to one locator, never to a later one that
+// happens to live at the same address.
+static std::atomic<std::uint64_t> next_id{1};
+
+PointLocator::PointLocator(const P2Mesh& mesh) : mesh_(mesh), id_(next_id++) {
     const int M = static_cast<int>(mesh.triangles.size());
     std::vector<Eigen::Vector4d> box(M);  // rmin, rmax, zmin, zmax
     diam_.resize(M);
@@ -182,7 +188,7 @@ PointLocator::Hit PointLocator::locate(double r, double z, double tol) const {
     // directly, without a Newton solve on each neighbour near the point; try first the element
     // of this thread's previous point (callers pass points in order along lines, such as the
     // strip's depths below one foot point), which skips the tree as well.
-    thread_local const PointLocator* last_owner = nullptr;
+    thread_local std::uint64_t last_owner = 0;  // the id_ of the locator that found last_element
     thread_local int last_element = -1;
     const Eigen::Vector2d target(r, z);
     auto clearly_in = [&](int e, Hit& out) {
@@ -192,14 +198,13 @@ PointLocator::Hit PointLocator::locate(double r, double z, double tol) const {
         return try_element(e, r, z, tol, out, d) && d == 0;
     };
     Hit hit;
-    if (last_owner == this && last_element >= 0 && last_element < static_cast<int>(diam_.size()) &&
-        clearly_in(last_element, hit))
+    if (last_owner == id_ && clearly_in(last_element, hit))
         return hit;
     const Node* n = leaf(r, z);
     if (!n) return best;
     for (int k = n->begin; k < n->end; ++k)
         if (clearly_in(items_[k], hit)) {
-            last_owner = this;
+            last_owner = id_;
             last_element = hit.element;
             return hit;
         }

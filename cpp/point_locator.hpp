@@ -1,6 +1,7 @@
 // Point location on a P2 mesh: a quadtree over padded element bounding boxes, then a Newton
 // inversion of the isoparametric map of each candidate element.
 #pragma once
+#include <cstdint>
 #include <vector>
 
 #include "p2_mesh.hpp"
@@ -36,6 +37,7 @@ private:
         int begin = 0, end = 0;  // leaf: its range of items_
     };
     const P2Mesh& mesh_;
+    const std::uint64_t id_;  // unique per locator (see locate)
     double r0_ = 0, z0_ = 0, r1_ = 0, z1_ = 0;  // the root's box
     std::vector<Node> nodes_;
     std::vector<int> items_;
