@@ -15,7 +15,7 @@ import pytest
 import eyelens
 from eyelens.result import Result
 
-SRC = str(Path(__file__).resolve().parents[1] / "python")
+SRC = str(Path(eyelens.__file__).resolve().parents[1])  # the eyelens under test: checkout or venv
 
 RUN = textwrap.dedent("""
     import sys

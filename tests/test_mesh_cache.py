@@ -19,7 +19,7 @@ from eyelens.meshing import cache, mesh_eye
 
 COARSE = 0.03       # the fast preset's size: gmsh takes ~0.05 s
 PYTHON = sys.executable
-SRC = str(Path(__file__).resolve().parents[1] / "python")
+SRC = str(Path(geometry.__file__).resolve().parents[1])  # the eyelens under test: checkout or venv
 
 
 @pytest.fixture

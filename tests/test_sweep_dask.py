@@ -29,6 +29,8 @@ from _sweeps import ROOT, load_sweep, run_sweep  # noqa: E402
 from eyelens import cli  # noqa: E402
 from eyelens.sweep import dask_lanes  # noqa: E402
 
+EYELENS_DIR = str(Path(cli.__file__).resolve().parents[1])  # the eyelens under test: checkout or venv
+
 N_CASES = 12
 SWEEP = """\
 base = {accuracy = "fast", output = {strip = false}}
@@ -44,7 +46,7 @@ ONE_THREAD = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THRE
 
 def _env() -> dict:
     return {**os.environ, **ONE_THREAD,
-            "PYTHONPATH": os.pathsep.join([str(ROOT / "python"), str(ROOT / "tests")])}
+            "PYTHONPATH": os.pathsep.join([EYELENS_DIR, str(ROOT / "tests")])}
 
 
 def _can_mount_read_only(tmp: Path) -> bool:
