@@ -49,6 +49,7 @@ class Lane:
     depth: int = 2
     factory: Callable[[], Executor] | None = None
     writes: bool = True
+    alive: Callable[[], bool] | None = None  # whether anything can still run this lane's tasks
     queue: deque = field(default_factory=deque)
     in_flight: list = field(default_factory=list)  # cases, in submission order
 
@@ -68,8 +69,11 @@ def dask_lanes(client, shared_fs: bool = False) -> list[Lane]:
         raise ParameterError("--dask: the cluster has no workers")
     # A loose restriction: the task runs on its lane's worker while that worker is there, and
     # elsewhere if it leaves the cluster (a strict one would wait for it forever).
+    def alive() -> bool:  # any worker at all: a loose restriction lets the others take over
+        return bool(client.scheduler_info()["workers"])
+
     return [Lane(client.get_executor(workers=[w], allow_other_workers=True, pure=False), depth=2,
-                 writes=shared_fs) for w in workers]
+                 writes=shared_fs, alive=alive) for w in workers]
 
 
 def plan(cases: Sequence[Case], n_lanes: int) -> list[deque]:

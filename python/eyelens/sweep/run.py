@@ -205,6 +205,10 @@ def _version_text(v: dict) -> str:
 # anywhere in between cannot start at all: stop rather than blame every case.
 MAX_ATTEMPTS = 2
 MAX_DEATHS_WITHOUT_PROGRESS = 3
+# A Dask cluster may lose every worker (a failed start, a cluster scaled to zero); its tasks then
+# wait forever. A nanny restarts a worker within seconds and an adaptive cluster or a batch
+# queue (dask-jobqueue) may take minutes to bring one: after this long with none, the sweep stops.
+NO_WORKERS_GRACE_S = 300.0
 
 
 class WorkersDying(EyelensError):
@@ -226,6 +230,7 @@ def _drive(lanes, pending, case_fn, folder, rows, bar, table_every_s, write_tabl
     computed, last_table, table_every = 0, time.perf_counter(), table_every_s
     attempts: dict[str, int] = {}
     deaths = 0  # consecutive worker deaths with no case finished in between
+    none_since = None  # since when no Dask worker was there (monotonic s)
 
     def submit(lane: Lane, case: Case):
         if lane.writes:
@@ -247,6 +252,7 @@ def _drive(lanes, pending, case_fn, folder, rows, bar, table_every_s, write_tabl
         done, _ = wait(list(futures), timeout=1.0, return_when=FIRST_COMPLETED)
         if not done:
             bar.draw()
+            none_since = _check_workers(lanes, none_since)
         for f in done:
             entry = futures.pop(f, None)
             if entry is None:  # a casualty of a broken lane, already requeued
@@ -285,6 +291,21 @@ def _drive(lanes, pending, case_fn, folder, rows, bar, table_every_s, write_tabl
             # The table is rewritten whole (it is in case order): at 100,000 cases a rewrite takes
             # seconds, so the next one waits 1 / TABLE_SHARE times as long as the last one took.
             table_every = max(table_every_s, (last_table - t) / TABLE_SHARE)
+
+
+def _check_workers(lanes: Sequence[Lane], none_since: float | None) -> float | None:
+    """When the lanes' workers have all been gone for NO_WORKERS_GRACE_S, stop (else the sweep
+    would wait for them forever); returns since when none was there (None: some are)."""
+    checks = [lane.alive for lane in lanes if lane.alive is not None]
+    if not checks or any(alive() for alive in checks):
+        return None
+    now = time.monotonic()
+    if none_since is None:
+        return now
+    if now - none_since >= NO_WORKERS_GRACE_S:
+        raise WorkersDying(f"the Dask cluster has had no workers for {NO_WORKERS_GRACE_S:g} s (they may fail "
+                           "to start: see the workers' logs); the finished cases are kept, run again to resume")
+    return none_since
 
 
 def _row_of(f: Future, lane: Lane, case: Case, out: Path, attempts: dict) -> dict | None:
