@@ -99,7 +99,7 @@ def one(outputs: str, executor: str, n: int) -> dict:
         from distributed import Client, LocalCluster
         from eyelens.sweep import dask_lanes
 
-        cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None)
+        cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0")
         client = Client(cluster)
         client.wait_for_workers(2)
         returns = "shared_fs" in inspect.signature(dask_lanes).parameters

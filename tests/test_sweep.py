@@ -91,7 +91,7 @@ def test_dask_gives_the_same_table_as_local_processes(tmp_path, how):
         # `--dask ADDRESS` connects to a running scheduler.
         if how == "address":
             cluster = stack.enter_context(distributed.LocalCluster(
-                n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None))
+                n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0"))
             how = cluster.scheduler_address
         lanes = stack.enter_context(executor_for(how, 2))
         assert len(lanes) == 2

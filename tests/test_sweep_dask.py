@@ -67,7 +67,7 @@ def cluster(tmp_path_factory):
         pytest.skip("needs root for a mount namespace (unshare -m) with a read-only bind mount")
     shared = tmp / "shared"
     shared.mkdir()
-    lc = distributed.LocalCluster(n_workers=0, processes=True, dashboard_address=None, scheduler_port=0)
+    lc = distributed.LocalCluster(n_workers=0, processes=True, dashboard_address=":0", scheduler_port=0)
     env = _env()
     mount = f"mount --bind {shared} {shared} && mount -o remount,bind,ro {shared}"
     worker = (f"exec {sys.executable} -m distributed.cli.dask_worker {lc.scheduler_address} --nthreads 1 "

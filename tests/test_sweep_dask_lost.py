@@ -25,7 +25,7 @@ def test_a_cluster_without_workers_stops_the_sweep_and_keeps_what_finished(tmp_p
     monkeypatch.setattr(sweep_run, "NO_WORKERS_GRACE_S", 1.0)  # the default waits 300 s for a new worker
     spec, out = tmp_path / "E.toml", tmp_path / "o"
     spec.write_text(SWEEP)
-    lc = distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None,
+    lc = distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False, dashboard_address=":0",
                                   scheduler_port=0)
     outcome = {}
 

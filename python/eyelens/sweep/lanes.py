@@ -166,8 +166,9 @@ def executor_for(dask: str | None, workers: int | None, shared_fs: bool = False)
     cluster = None
     if dask in ("local", "local-threads"):
         n = workers or os.cpu_count() or 1
+        # ":0": the dashboard on a free port (None still takes 8787, which another cluster may hold)
         cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=dask == "local",
-                               dashboard_address=None)
+                               dashboard_address=":0")
         client = Client(cluster)
     else:
         client = Client(dask)
